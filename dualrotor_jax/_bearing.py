@@ -13,6 +13,11 @@ program serves every ``Nb <= n_max`` (studies over Nb compile once). The roller
 angles are computed once per member (:func:`roller_geometry`); each evaluation
 needs one sin/cos pair of the cage angle (angle addition rotates ``(X, Y)`` into
 the cage frame).
+
+Layout: the roller axis is the *leading* axis, and any member axes follow it
+(``(n_max, *batch)``), so that the same code evaluates one member (``X`` a
+scalar) or a whole batch at once (``X`` of shape ``batch``, members last: the
+layout the batched sweep integrates in, see :mod:`._continuation`).
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from ._trig import sincos
+
 __all__ = ["RollerGeometry", "roller_geometry", "hertz_contact", "bearing_force"]
 
 #: Hertz exponent of a line (roller) contact in Eq. (2).
@@ -28,7 +35,7 @@ HERTZ_EXPONENT = 10.0 / 9.0
 
 
 class RollerGeometry(eqx.Module):
-    """Roller angles in the cage frame, padded to ``n_max`` (shape ``(n_max,)``).
+    """Roller angles in the cage frame, padded to ``n_max`` (shape ``(n_max, *batch)``).
 
     ``cos``, ``sin``: of ``2 pi k / Nb`` (-); ``active``: ``k < Nb``.
     """
@@ -41,10 +48,12 @@ class RollerGeometry(eqx.Module):
 def roller_geometry(Nb, n_max: int) -> RollerGeometry:
     """Cage-frame roller angles ``2 pi k / Nb``, ``k = 0..n_max-1``, masked to ``Nb``.
 
-    ``Nb`` may be traced (a vmapped batch mixing roller numbers); ``n_max`` is a
-    static Python int, at least the largest ``Nb`` of the study.
+    ``Nb`` may be traced, a scalar or an array of members (a batch mixing roller
+    numbers: the result has shape ``(n_max, *Nb.shape)``); ``n_max`` is a static
+    Python int, at least the largest ``Nb`` of the study.
     """
-    k = jnp.arange(n_max)
+    Nb = jnp.asarray(Nb)
+    k = jnp.arange(n_max).reshape((n_max,) + (1,) * Nb.ndim)
     angle = 2.0 * jnp.pi * k / Nb
     return RollerGeometry(cos=jnp.cos(angle), sin=jnp.sin(angle), active=k < Nb)
 
@@ -107,7 +116,7 @@ def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry):
 
     Parameters
     ----------
-    X, Y : float (m)
+    X, Y : float or array of members (m)
         Displacement of the LP journal relative to the HP seat at the bearing,
         ``X = x1 + theta_y (l2 - l5) - x2 - phi_y l4``,
         ``Y = y1 - theta_x (l2 - l5) - y2 + phi_x l4``.
@@ -118,7 +127,8 @@ def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry):
     delta0 : float (m)
         Half the radial clearance.
     rollers : RollerGeometry
-        From :func:`roller_geometry`.
+        From :func:`roller_geometry`; members that share it (shape ``(n_max,)``)
+        broadcast against ``X``.
 
     Returns
     -------
@@ -127,14 +137,18 @@ def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry):
     n_contact : float (-)
         Number of rollers with ``delta_k > 0``.
     """
-    c = jnp.cos(cage_angle)
-    s = jnp.sin(cage_angle)
+    s, c = sincos(cage_angle)
     u = X * c + Y * s  # (X, Y) in the cage frame
     v = Y * c - X * s
-    delta = u * rollers.cos + v * rollers.sin - delta0
-    p, contact = hertz_contact(delta, rollers.active)
-    fu = Kb * jnp.sum(p * rollers.cos, axis=-1)
-    fv = Kb * jnp.sum(p * rollers.sin, axis=-1)
+    rc, rs, active = (_lead(a, u) for a in (rollers.cos, rollers.sin, rollers.active))
+    p, contact = hertz_contact(u * rc + v * rs - delta0, active)
+    fu = Kb * jnp.sum(p * rc, axis=0)  # the roller axis leads
+    fv = Kb * jnp.sum(p * rs, axis=0)
     Fx = fu * c - fv * s
     Fy = fu * s + fv * c
-    return Fx, Fy, jnp.sum(contact, axis=-1, dtype=Fx.dtype)
+    return Fx, Fy, jnp.sum(contact, axis=0, dtype=Fx.dtype)
+
+
+def _lead(a, like):
+    """``a`` (rollers leading) reshaped to broadcast against members shaped like ``like``."""
+    return jnp.reshape(a, jnp.shape(a) + (1,) * (jnp.ndim(like) + 1 - jnp.ndim(a)))

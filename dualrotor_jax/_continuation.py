@@ -10,6 +10,16 @@ Each window is one ``diffrax.diffeqsolve`` with the fixed-step :class:`RK4`. Tim
 inside a window is counted in steps (``tau = t / dt``), so that the step count is
 exact (``t1 = n`` and ``dt0 = 1`` are exact in floating point, where summing a
 decimal ``dt`` thousands of times would drift from ``t1`` and add a sliver step).
+
+Members last. Every member of a batch shares the speed grid and the step (the
+schedule is common to the batch), so a batch is integrated as *one* ODE whose
+state has shape ``(29, *batch)``: each state component is a contiguous row over
+the members, and every operation of Eqs. (1)-(3) is a vector operation across
+them. The same functions integrate one member (``batch = ()``). This layout is
+the package's main performance decision: ``vmap`` of a one-member solve puts the
+member axis first inside diffrax's loop (state ``(batch, 29)``), and measured
+3x slower on CPU (``benchmarks/README.md``). Members stay independent: no
+operation mixes them (checked bitwise in ``tests/test_reliability.py``).
 """
 
 from __future__ import annotations
@@ -23,7 +33,15 @@ from ._rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field,
 from ._solver import RK4
 from ._status import Status
 
-__all__ = ["member_sweep", "run_branch", "start_state", "solve_window", "state_field", "SPEED_OUTPUTS"]
+__all__ = [
+    "member_sweep",
+    "run_branch",
+    "start_state",
+    "solve_window",
+    "state_field",
+    "phase_rates",
+    "SPEED_OUTPUTS",
+]
 
 #: Per-speed outputs of :func:`member_sweep`, in order.
 SPEED_OUTPUTS = (
@@ -41,6 +59,11 @@ SPEED_OUTPUTS = (
 _TWO_PI = 2.0 * jnp.pi
 
 
+def phase_rates(case):
+    """``(omega1, omega2, omega_c)`` stacked, shape ``(3, *batch)`` (rad/s)."""
+    return jnp.stack(jnp.broadcast_arrays(case.omega1, case.omega2, case.omega_c))
+
+
 def state_field(tau, y, args):
     """Eq. (1) in step time: ``dy/dtau = dt f(tau dt, y)`` (args ``(case, dt)``)."""
     case, dt = args
@@ -53,7 +76,9 @@ def _record_field(tau, y, args):
     dq, Fx, Fy, n_contact = rotor_rhs(tau * dt, q, case)
     x1, y1, x2, y2 = q[0], q[1], q[4], q[5]
     integrand = jnp.stack(
-        [Fx, Fy, Fx * Fx, Fy * Fy, x1, y1, x1 * x1, y1 * y1, x2, y2, x2 * x2, y2 * y2, n_contact]
+        jnp.broadcast_arrays(
+            Fx, Fy, Fx * Fx, Fy * Fy, x1, y1, x1 * x1, y1 * y1, x2, y2, x2 * x2, y2 * y2, n_contact
+        )
     )
     return dt * jnp.concatenate([dq, integrand])
 
@@ -106,7 +131,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         y, phase, status = carry
         omega1, n_settle, dt_settle, n_record, dt_record = sched
         case = speed_case(params, omega1, phase, n_max)
-        omegas = jnp.stack([case.omega1, case.omega2, case.omega_c])
+        omegas = phase_rates(case)
 
         # settle window (zero steps when settle_time = 0)
         y, steps_s, fail_s = _window(state_field, y, n_settle, dt_settle, case)
@@ -118,7 +143,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         # quasi-periodic or rattling one, whose window statistics scatter.
         n_half = 0.5 * n_record
         T_half = n_half * dt_record
-        zeros = jnp.zeros(_N_INTEGRALS, y.dtype)
+        zeros = jnp.zeros((_N_INTEGRALS,) + y.shape[1:], y.dtype)
         integrals, steps_r, fail_r, halves = zeros, 0, False, []
         for _ in range(2):
             case = speed_case(params, omega1, phase, n_max)
@@ -130,24 +155,37 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals, 2 * T_half)
         variation = jnp.where(dynamic_load > 0, jnp.abs(halves[0] - halves[1]) / jnp.where(dynamic_load > 0, dynamic_load, 1.0), 0.0)
 
-        finite = jnp.all(jnp.isfinite(y)) & jnp.isfinite(dynamic_load)
+        finite = jnp.all(jnp.isfinite(y), axis=0) & jnp.isfinite(dynamic_load)
         new = (
             jnp.where(finite, 0, int(Status.NONFINITE))
             | jnp.where(jnp.maximum(amp_lp, amp_hp) > amplitude_bound, int(Status.AMPLITUDE_BOUND), 0)
             | jnp.where(fail_s | fail_r, int(Status.SOLVER_FAILED), 0)
         )
         status = status | new
-        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, steps_s + steps_r)
+        steps = jnp.broadcast_to(steps_s + steps_r, status.shape)
+        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, steps)
         return (y, phase, status), out
 
     return step
 
 
 def start_state(params: Params, n_max: int):
-    """The run-up's initial carry: gravity equilibrium at rest, phases 0, status."""
-    y0, ok = gravity_equilibrium(params, n_max)
+    """The run-up's initial carry: gravity equilibrium at rest, phases 0, status.
+
+    For a batch (leaves of shape ``(members,)``) the equilibrium is solved per member
+    (``vmap``: a Newton iteration with per-member linear solves) and returned members
+    last: state ``(16, members)``, phases ``(3, members)``, status ``(members,)``.
+    """
+    batch = params.batch_shape
+    if batch == ():
+        y0, ok = gravity_equilibrium(params, n_max)
+    else:
+        if len(batch) != 1:
+            raise ValueError(f"start_state: expected one member axis, got leaf shape {batch}.")
+        y0, ok = jax.vmap(lambda p: gravity_equilibrium(p, n_max))(params)
+        y0 = y0.T
     status0 = jnp.where(ok, 0, int(Status.NO_EQUILIBRIUM)).astype(jnp.int32)
-    return y0, jnp.zeros(3, y0.dtype), status0
+    return y0, jnp.zeros((3,) + batch, y0.dtype), status0
 
 
 def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry, *, reverse: bool = False):
@@ -162,15 +200,15 @@ def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, car
 
 
 def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
-    """Run-up then run-down of one member (pure; vmap it over a batch).
+    """Run-up then run-down of one member or of a whole batch, as one ODE (pure).
 
     Parameters
     ----------
     params : Params
-        One member (scalar leaves).
+        One member (scalar leaves) or a batch (leaves of shape ``(members,)``).
     schedule : tuple of arrays over speeds
         ``(omega1 [rad/s], n_settle, dt_settle [s], n_record, dt_record [s])`` in
-        increasing speed order; step counts as floats.
+        increasing speed order, common to the batch; step counts as floats.
     n_max : int (static)
         Roller padding, at least the batch's largest ``Nb``.
     amplitude_bound : float (static)
@@ -178,9 +216,9 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
 
     Returns
     -------
-    tuple of arrays of shape ``(2, n_speeds)``
+    tuple of arrays of shape ``(2, n_speeds, *batch)``
         :data:`SPEED_OUTPUTS`, direction ``0 = up``, ``1 = down``, both in
-        increasing speed order.
+        increasing speed order; members last.
     """
     carry = start_state(params, n_max)
     carry, up = run_branch(params, schedule, n_max, amplitude_bound, carry)

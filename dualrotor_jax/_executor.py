@@ -17,14 +17,16 @@ from collections.abc import Callable
 __all__ = ["resolve_executor", "LocalExecutor", "DaskExecutor"]
 
 
-def integrate_chunk(batch, schedule: dict, config, n_max: int) -> dict:
-    """One chunk's dynamics (runs in a worker process too): float64 NumPy outputs."""
+def integrate_chunk(batch, schedule: dict, config, n_max: int, threads: int | None = None) -> dict:
+    """One chunk's dynamics (runs in a worker process too): float64 NumPy outputs.
+    ``threads``: see :func:`~dualrotor_jax._sweep.run_dynamics` (a Dask worker runs
+    one thread per task: Dask's worker threads already run chunks side by side)."""
     import jax
 
     from ._sweep import run_dynamics
 
     with jax.enable_x64(True):
-        return run_dynamics(batch, schedule, config, n_max=n_max)
+        return run_dynamics(batch, schedule, config, n_max=n_max, threads=threads)
 
 
 class LocalExecutor:
@@ -85,7 +87,9 @@ class DaskExecutor:
             return
         futures = {}
         for index, args in tasks.items():
-            fut = self.client.submit(integrate_chunk, *args, key=f"dualrotor-chunk-{index}-{id(tasks)}", retries=self.retries, pure=False)
+            fut = self.client.submit(
+                integrate_chunk, *args, threads=1, key=f"dualrotor-chunk-{index}-{id(tasks)}", retries=self.retries, pure=False
+            )
             futures[fut] = index
         for fut in as_completed(futures):
             on_done(futures[fut], fut.result())

@@ -53,7 +53,7 @@ import numpy as np
 import xarray as xr
 
 from ._config import SweepConfig
-from ._continuation import _window, run_branch, solve_window, start_state, state_field
+from ._continuation import _window, phase_rates, run_branch, solve_window, start_state, state_field
 from ._parameters import Params
 from ._results import VARIABLES, provenance_attrs
 from ._rotor import N_DOF, rotor_rhs, speed_case
@@ -169,8 +169,7 @@ def _settled_window(params: Params, carry, omega1, n_settle, dt_settle, n_steps,
     y, phase, _ = carry
     case = speed_case(params, omega1, phase, n_max)
     y, _, fail_s = _window(state_field, y, n_settle, dt_settle, case)
-    omegas = jnp.stack([case.omega1, case.omega2, case.omega_c])
-    phase = jnp.mod(phase + omegas * (n_settle * dt_settle), 2 * jnp.pi)
+    phase = jnp.mod(phase + phase_rates(case) * (n_settle * dt_settle), 2 * jnp.pi)
     case = speed_case(params, omega1, phase, n_max)
     saveat = diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=save_tau), diffrax.SubSaveAt(ts=hp_tau)])
     sol = solve_window(state_field, y, n_steps, dt, case, saveat=saveat)

@@ -1,7 +1,8 @@
 """The 8-DOF dual-rotor equations of motion, Eq. (1a)-(1h), and the gravity
 equilibrium a run-up starts from.
 
-State ``y = (q, dq/dt)`` with ``q = (x1, y1, theta_x, theta_y, x2, y2, phi_x, phi_y)``
+State ``y = (q, dq/dt)``, shape ``(16, *batch)`` (members last: one member or a
+whole batch evaluated by the same code), with ``q = (x1, y1, theta_x, theta_y, x2, y2, phi_x, phi_y)``
 (m, m, rad, rad, m, m, rad, rad): index 1 is the LP (inner) rotor, 2 the HP (outer)
 rotor. x is vertical; gravity acts as ``-m g`` on x1 and x2. The unbalance and cage
 angles are carried as continuous phases (MODEL.md section 1): at local time ``t``
@@ -18,6 +19,7 @@ import jax.numpy as jnp
 
 from ._bearing import RollerGeometry, bearing_force, roller_geometry
 from ._parameters import Params
+from ._trig import sincos
 
 __all__ = [
     "SpeedCase",
@@ -71,8 +73,9 @@ def speed_case(params: Params, omega1, phase0, n_max: int) -> SpeedCase:
 
 def bearing_displacement(q, rotor):
     """Relative displacement ``(X, Y)`` (m) of the LP journal against the HP seat at
-    the bearing (the bracket terms of Eq. 2's ``delta_k``)."""
-    x1, y1, tx, ty, x2, y2, px, py = (q[..., i] for i in range(N_DOF))
+    the bearing (the bracket terms of Eq. 2's ``delta_k``); ``q`` of shape
+    ``(8, *batch)``."""
+    x1, y1, tx, ty, x2, y2, px, py = (q[i] for i in range(N_DOF))
     s = rotor.l2 - rotor.l5
     X = x1 + ty * s - x2 - py * rotor.l4
     Y = y1 - tx * s - y2 + px * rotor.l4
@@ -82,7 +85,10 @@ def bearing_displacement(q, rotor):
 def rotor_rhs(t, y, case: SpeedCase):
     """Eq. (1a)-(1h) solved for the accelerations, with the bearing force of Eq. (2).
 
-    Returns ``(dy/dt, Fx, Fy, n_contact)``: the state derivative (shape ``(16,)``),
+    ``y`` has shape ``(16, *batch)``; the leaves of ``case`` broadcast against
+    ``batch`` (scalars for one member, ``(members,)`` for a batch).
+
+    Returns ``(dy/dt, Fx, Fy, n_contact)``: the state derivative (shape ``(16, *batch)``),
     the bearing force on the HP rotor (N) and the number of loaded rollers, so that
     window statistics can be integrated alongside the state.
     """
@@ -101,6 +107,8 @@ def rotor_rhs(t, y, case: SpeedCase):
     s = r.l2 - r.l5
     f1 = r.m1 * w1**2 * o.e1
     f2 = r.m2 * w2**2 * o.e2
+    sin1, cos1 = sincos(phi1)
+    sin2, cos2 = sincos(phi2)
 
     # support deflections and velocities (supports 1 and 2 of the LP, 3 of the HP)
     ax1_1, ax1_2 = x1 - ty * r.l1, x1 + ty * r.l2
@@ -112,11 +120,11 @@ def rotor_rhs(t, y, case: SpeedCase):
 
     # (1a)-(1d): LP rotor
     a_x1 = (
-        f1 * jnp.cos(phi1) - Fx - r.m1 * r.g
+        f1 * cos1 - Fx - r.m1 * r.g
         - r.c1 * vx1_1 - r.c2 * vx1_2 - r.k1 * ax1_1 - r.k2 * ax1_2
     ) / r.m1
     a_y1 = (
-        f1 * jnp.sin(phi1) - Fy
+        f1 * sin1 - Fy
         - r.c1 * vy1_1 - r.c2 * vy1_2 - r.k1 * ay1_1 - r.k2 * ay1_2
     ) / r.m1
     a_tx = (
@@ -130,8 +138,8 @@ def rotor_rhs(t, y, case: SpeedCase):
         + r.k1 * r.l1 * ax1_1 - r.k2 * r.l2 * ax1_2
     ) / r.Jd1
     # (1e)-(1h): HP rotor
-    a_x2 = (f2 * jnp.cos(phi2) + Fx - r.m2 * r.g - r.c3 * vx2_3 - r.k3 * ax2_3) / r.m2
-    a_y2 = (f2 * jnp.sin(phi2) + Fy - r.c3 * vy2_3 - r.k3 * ay2_3) / r.m2
+    a_x2 = (f2 * cos2 + Fx - r.m2 * r.g - r.c3 * vx2_3 - r.k3 * ax2_3) / r.m2
+    a_y2 = (f2 * sin2 + Fy - r.c3 * vy2_3 - r.k3 * ay2_3) / r.m2
     a_px = (
         -Fy * r.l4 - w2 * r.Jp2 * vpy - r.c3 * r.l3 * vy2_3 - r.k3 * r.l3 * ay2_3
     ) / r.Jd2
@@ -144,7 +152,7 @@ def rotor_rhs(t, y, case: SpeedCase):
 
 
 def rotor_vector_field(t, y, case: SpeedCase):
-    """``dy/dt = f(t, y, args)`` of Eq. (1) in diffrax's convention (shape ``(16,)``)."""
+    """``dy/dt = f(t, y, args)`` of Eq. (1) in diffrax's convention (shape ``(16, *batch)``)."""
     return rotor_rhs(t, y, case)[0]
 
 

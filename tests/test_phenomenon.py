@@ -22,14 +22,18 @@ def test_bistable_interval_with_jumps(default_sweep_coarse, region):
     inside = (w >= lo) & (w <= hi)
     rel = np.abs(up - down) / np.minimum(up, down)
     differ = inside & (rel > 0.3)
+    # A branch whose window halves differ by more than 30 % at a speed holds the
+    # jump's transient itself (not settled within the window; its statistics depend
+    # on rounding), so that speed does not place that branch's jump.
+    up_settled, down_settled = ds.window_variation.values < 0.3
     assert differ.any(), f"region {region}: run-up and run-down never differ by 30 %"
     # the run-up is the high branch there: it jumps down at the top of the interval
-    top = np.flatnonzero(differ)[-1]
+    top = np.flatnonzero(differ & up_settled)[-1]
     assert up[top] > down[top]
     drop = up[top] - up[top + 1]
     assert drop > 0.3 * up[top] and drop > 100.0, f"region {region}: no abrupt run-up jump ({drop:.0f} N)"
     # the run-down is the low branch: it jumps up at the bottom of the interval
-    bottom = np.flatnonzero(differ)[0]
+    bottom = np.flatnonzero(differ & down_settled)[0]
     rise = down[bottom - 1] - down[bottom]
     assert rise > 0.3 * down[bottom - 1] and rise > 100.0, f"region {region}: no abrupt run-down jump ({rise:.0f} N)"
     assert w[bottom] < w[top] + 1e-9 and lo <= w[bottom - 1] and w[top + 1] <= hi

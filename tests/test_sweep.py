@@ -1,5 +1,6 @@
-"""Invariants of the batched sweep: vmap equals a loop, one compilation per study
-shape, results labelled and recorded."""
+"""Invariants of the batched sweep: a members-last batch equals its members run
+alone, splitting it over threads changes nothing, one compilation per study shape,
+results labelled and recorded."""
 
 import json
 
@@ -25,11 +26,16 @@ def batch_result(members):
     return dj.sweep(members, LOW_SPEEDS, config=CHEAP, thermal=False)
 
 
-def test_vmap_equals_loop(members, batch_result):
-    """A batch mixing roller numbers equals its members run alone with the same steps.
+@pytest.mark.parametrize("members_last_from", [1, 10**9], ids=["members-last", "vmap"])
+def test_batch_equals_loop(members, members_last_from, monkeypatch):
+    """A batch mixing roller numbers, integrated members last (one ODE for the batch)
+    or as a vmap of one member's ODE, equals its members run alone with the same steps.
 
     Members run alone would choose their own (larger) step, so each is run inside a
     batch padded with the batch's finest member, which fixes the common step."""
+    monkeypatch.setattr(_sweep, "MEMBERS_LAST_FROM", members_last_from)
+    batch_result = dj.sweep(members, LOW_SPEEDS, config=CHEAP, thermal=False)
+    monkeypatch.undo()
     finest = members[0]  # Nb = 24: the fastest roller-passing frequency
     for i, m in enumerate(members):
         alone = dj.sweep([m, finest], LOW_SPEEDS, config=CHEAP, thermal=False).isel(member=0)
@@ -37,6 +43,23 @@ def test_vmap_equals_loop(members, batch_result):
             a = batch_result[var].isel(member=i).values
             b = alone[var].values
             np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-14 * np.max(np.abs(b)), err_msg=f"{var}, member {i}")
+
+
+def test_threads_change_no_result(members, monkeypatch):
+    """The batch split into shards run concurrently (2 and 3 threads, the last shard
+    padded) gives bitwise the same dataset, and its first members bitwise the
+    results of the smaller batch."""
+    monkeypatch.setattr(_sweep, "MIN_MEMBERS_PER_THREAD", 1)
+    monkeypatch.setattr(_sweep, "MEMBERS_LAST_FROM", 1)
+    batch = members * 2 + members[:1]  # 7 members: shards of 4 + 3, or 3 + 3 + 1
+    one = dj.sweep(batch, LOW_SPEEDS, config=CHEAP, thermal=False, threads=1)
+    for threads in (2, 3):
+        split = dj.sweep(batch, LOW_SPEEDS, config=CHEAP, thermal=False, threads=threads)
+        for var in one.data_vars:
+            np.testing.assert_array_equal(split[var].values, one[var].values, err_msg=f"{var}, {threads} threads")
+    small = dj.sweep(members, LOW_SPEEDS, config=CHEAP, thermal=False)
+    for var in ("dynamic_load", "amplitude_lp", "status"):
+        np.testing.assert_array_equal(one[var].isel(member=slice(0, 3)).values, small[var].values)
 
 
 def test_one_compilation_per_study_shape(members):

@@ -1,6 +1,10 @@
 """The floor: the same fixed-step RK4 as a bare ``lax.fori_loop`` per window inside
 a ``lax.scan`` over speeds, ``vmap``ped over members, without diffrax.
 
+``layout="members-last"`` is the same loop written as the engine integrates a
+batch (one ODE of state ``(16, members)``, no vmap, the engine's XLA:CPU options,
+one thread): engine / that floor isolates what diffrax costs.
+
 It calls the package's own physics (``dualrotor_jax._rotor.rotor_rhs`` and
 ``speed_case``) and the same schedule, start state, phases and statistics as the
 engine, so only the integration layer differs: what the engine's diffrax layer
@@ -30,7 +34,7 @@ _TWO_PI = 2.0 * np.pi
 
 def _integrand(y, Fx, Fy, nc):
     x1, y1, x2, y2 = y[0], y[1], y[4], y[5]
-    return jnp.stack([Fx, Fy, Fx * Fx, Fy * Fy, x1, y1, x1 * x1, y1 * y1, x2, y2, x2 * x2, y2 * y2, nc])
+    return jnp.stack(jnp.broadcast_arrays(Fx, Fy, Fx * Fx, Fy * Fy, x1, y1, x1 * x1, y1 * y1, x2, y2, x2 * x2, y2 * y2, nc))
 
 
 def _window(y, n, dt, case, record: bool, rhs=rotor_rhs):
@@ -54,7 +58,7 @@ def _window(y, n, dt, case, record: bool, rhs=rotor_rhs):
             acc = acc + dt / 6.0 * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
         return y, acc
 
-    acc0 = jnp.zeros(13, y.dtype)
+    acc0 = jnp.zeros((13,) + y.shape[1:], y.dtype)
     return jax.lax.fori_loop(0, n, body, (y, acc0))
 
 
@@ -63,13 +67,14 @@ def _var(msq, m):
 
 
 def member_sweep(params, schedule, n_max: int, y0, rhs=rotor_rhs):
-    """Run-up then run-down of one member; outputs ``(2, speeds, 6)``."""
+    """Run-up then run-down of one member (or a members-last batch: ``y0`` of shape
+    ``(16, members)``); outputs ``(2, speeds, 6, *members)``."""
 
     def step(carry, sched):
         y, phase = carry
         w1, n_s, dt_s, n_r, dt_r = sched
         case = speed_case(params, w1, phase, n_max)
-        om = jnp.stack([case.omega1, case.omega2, case.omega_c])
+        om = jnp.stack(jnp.broadcast_arrays(case.omega1, case.omega2, case.omega_c))
         y, _ = _window(y, n_s, dt_s, case, False, rhs)
         phase = jnp.mod(phase + om * (n_s * dt_s), _TWO_PI)
         case = speed_case(params, w1, phase, n_max)
@@ -85,30 +90,43 @@ def member_sweep(params, schedule, n_max: int, y0, rhs=rotor_rhs):
         phase = jnp.mod(phase + om * T, _TWO_PI)
         return (y, phase), out
 
-    carry = (y0, jnp.zeros(3, y0.dtype))
+    carry = (y0, jnp.zeros((3,) + y0.shape[1:], y0.dtype))
     carry, up = jax.lax.scan(step, carry, schedule)
     _, down = jax.lax.scan(step, carry, schedule, reverse=True)
     return jnp.stack([up, down])
 
 
-def compiled(batch, speeds, config, n_max=None, rhs=rotor_rhs):
-    """``(fn, args, compile_seconds)``: the AOT-compiled batched sweep and its inputs."""
+def compiled(batch, speeds, config, n_max=None, rhs=rotor_rhs, layout="vmap"):
+    """``(fn, args, compile_seconds)``: the AOT-compiled batched sweep and its inputs;
+    ``fn(*args)`` returns ``(members, 2, speeds, 6)``."""
     Nb = np.asarray(batch.bearing.Nb)
     n_max = int(Nb.max()) if n_max is None else n_max
     n_s, dt_s, n_r, dt_r = _common.schedule(batch, speeds, config)
     sched = (np.asarray(speeds, np.float64), n_s.astype(np.int64), dt_s, n_r.astype(np.int64), dt_r)
     y0 = _common.start_states(batch, n_max)
     with jax.enable_x64(True):
-        fn = jax.jit(jax.vmap(lambda p, y: member_sweep(p, sched, n_max, y, rhs)))
+        if layout == "vmap":
+            fn = jax.jit(jax.vmap(lambda p, y: member_sweep(p, sched, n_max, y, rhs)))
+            args = (batch, y0)
+        elif layout == "members-last":
+            from dualrotor_jax._sweep import CPU_COMPILER_OPTIONS
+
+            fn = jax.jit(
+                lambda p, y: jnp.moveaxis(member_sweep(p, sched, n_max, y, rhs), -1, 0),
+                compiler_options=CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else None,
+            )
+            args = (batch, np.ascontiguousarray(np.asarray(y0).T))
+        else:
+            raise ValueError(f"layout: 'vmap' or 'members-last', got {layout!r}")
         t = time.perf_counter()
-        exe = fn.lower(batch, y0).compile()
+        exe = fn.lower(*args).compile()
         tc = time.perf_counter() - t
-    return exe, (batch, y0), tc
+    return exe, args, tc
 
 
-def run(batch, speeds, config, n_max=None, rhs=rotor_rhs):
+def run(batch, speeds, config, n_max=None, rhs=rotor_rhs, layout="vmap"):
     """``(outputs (members, 2, speeds, 6), compile_s, run_s)``."""
-    exe, args, tc = compiled(batch, speeds, config, n_max, rhs)
+    exe, args, tc = compiled(batch, speeds, config, n_max, rhs, layout)
     with jax.enable_x64(True):
         t = time.perf_counter()
         out = jax.block_until_ready(exe(*args))
@@ -122,11 +140,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--members", type=int, default=8)
     ap.add_argument("--speeds", type=int, default=6)
+    ap.add_argument("--layout", default="vmap", choices=["vmap", "members-last"])
     args = ap.parse_args(argv)
     speeds = np.linspace(400.0, 1000.0, args.speeds)
     config = dj.SweepConfig(**_common.BENCH_CONFIG)
     batch = _common.make_batch(args.members)
-    out, tc, tr = run(batch, speeds, config)
+    out, tc, tr = run(batch, speeds, config, layout=args.layout)
     steps = _common.member_steps(args.members, _common.schedule(batch, speeds, config))
     print(f"plain JAX: compile {tc:.2f} s, run {tr:.2f} s, {steps / tr:.3e} member-steps/s")
     eng = _common.engine_outputs(dj.sweep(batch, speeds, config=config, thermal=False))
