@@ -144,14 +144,17 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         n_half = 0.5 * n_record
         T_half = n_half * dt_record
         zeros = jnp.zeros((_N_INTEGRALS,) + y.shape[1:], y.dtype)
-        integrals, steps_r, fail_r, halves = zeros, 0, False, []
-        for _ in range(2):
+
+        def record_half(carry, _):  # a scan of two, so that one solve is compiled
+            y, phase, integrals = carry
             case = speed_case(params, omega1, phase, n_max)
             y_aug, steps, fail = _window(_record_field, jnp.concatenate([y, zeros]), n_half, dt_record, case)
             y, part = y_aug[:N_STATE], y_aug[N_STATE:]
-            integrals, steps_r, fail_r = integrals + part, steps_r + steps, fail_r | fail
-            halves.append(_window_statistics(part, T_half)[2])
             phase = jnp.mod(phase + omegas * T_half, _TWO_PI)
+            return (y, phase, integrals + part), (steps, fail, _window_statistics(part, T_half)[2])
+
+        (y, phase, integrals), (steps, fails, halves) = jax.lax.scan(record_half, (y, phase, zeros), None, length=2)
+        steps_r, fail_r = steps[0] + steps[1], fails[0] | fails[1]
         amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals, 2 * T_half)
         variation = jnp.where(dynamic_load > 0, jnp.abs(halves[0] - halves[1]) / jnp.where(dynamic_load > 0, dynamic_load, 1.0), 0.0)
 
@@ -221,6 +224,9 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
         increasing speed order; members last.
     """
     carry = start_state(params, n_max)
-    carry, up = run_branch(params, schedule, n_max, amplitude_bound, carry)
-    _, down = run_branch(params, schedule, n_max, amplitude_bound, carry, reverse=True)
-    return tuple(jnp.stack([u, d]) for u, d in zip(up, down))
+    # run-up then run-down as one scan over the speeds there and back (one compiled
+    # speed step instead of two), carrying the state through the top speed
+    n = len(schedule[0])
+    there_and_back = tuple(jnp.concatenate([jnp.asarray(a), jnp.asarray(a)[::-1]]) for a in schedule)
+    _, out = run_branch(params, there_and_back, n_max, amplitude_bound, carry)
+    return tuple(jnp.stack([v[:n], v[n:][::-1]]) for v in out)
