@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import sys
 
@@ -84,6 +85,10 @@ def _cmd_run(args) -> int:
         raise CLIError(f"{out}: nothing to resume.")
     plot_vars = list(study.plot_vars) or ["dynamic_load", "amplitude_lp", "T_r"]
     progress = False if args.no_progress else None
+    if args.threads is not None:
+        if args.threads < 1:
+            raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
+        os.environ["DUALROTOR_THREADS"] = str(args.threads)  # read by run_dynamics
     executor = None
     if args.workers is not None or args.scheduler is not None:
         from ._executor import resolve_executor
@@ -149,6 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true", help="complete an interrupted run from its output file")
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk is split over in this process (default: the CPU cores it may use)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on an existing Dask cluster (tcp://host:port)")

@@ -71,6 +71,13 @@ def test_existing_output_needs_force(tiny_run, capsys):
     assert out.read_bytes() == before
 
 
+def test_bad_thread_count_is_refused(tiny_run, tmp_path, capsys):
+    _, study, _, _ = tiny_run
+    assert main(["run", str(study), "-o", str(tmp_path / "t.h5"), "--threads", "0", "--no-progress"]) == 2
+    assert "--threads 0" in capsys.readouterr().err
+    assert not (tmp_path / "t.h5").exists()
+
+
 BAD = {
     "unknown parameter": ('[grid]\ndelta = ["3 um"]\n', "Did you mean 'delta0'"),
     "bad unit": ('[grid]\ndelta0 = ["3 kg"]\n', "cannot be converted"),
