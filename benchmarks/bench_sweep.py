@@ -7,7 +7,8 @@ sum over speeds of ``steps_per_speed`` (settle + record RK4 steps). Compile time
 reported apart from run time; peak RSS is taken per configuration in a fresh
 subprocess (``resource.getrusage(RUSAGE_SELF).ru_maxrss``). Every worker is pinned
 to ``--cores`` (default ``0``: one core); ``--two-core`` adds the engine and the floor
-at the largest batch on cores 0,1.
+at the largest batch on cores 0,1. The engine runs ``DUALROTOR_THREADS`` = the number
+of pinned cores.
 
     .venv/bin/python benchmarks/bench_sweep.py --smoke          # < 1 min, same ratios
     .venv/bin/python benchmarks/bench_sweep.py                  # batches 1, 64, 512
@@ -145,8 +146,10 @@ def spawn(kind, *, batch, speeds, config, cores, reps=1, nb=None, rtol=1e-5, tim
         cmd += ["--cores", cores]
     if nb is not None:
         cmd += ["--nb", str(nb)]
+    # the engine's threads are opt-in: one per pinned core
+    env = dict(os.environ, DUALROTOR_THREADS=str(len(cores.split(",")) if cores else os.cpu_count()))
     t = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     if p.returncode != 0:
         raise RuntimeError(f"worker {kind} batch {batch} failed:\n{p.stderr[-3000:]}")
     res = json.loads(p.stdout.strip().splitlines()[-1])

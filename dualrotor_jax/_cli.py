@@ -154,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true", help="complete an interrupted run from its output file")
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk is split over in this process (default: the CPU cores it may use)")
+    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default 1; e.g. the number of cores)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on an existing Dask cluster (tcp://host:port)")

@@ -112,21 +112,29 @@ MAX_MEMBERS_PER_SHARD = 512
 
 
 def default_threads() -> int:
-    """Threads :func:`run_dynamics` splits a batch over: ``$DUALROTOR_THREADS``, else
-    the CPU cores this process may run on."""
+    """Threads :func:`run_dynamics` splits a batch over when the caller does not say:
+    ``$DUALROTOR_THREADS``, else 1.
+
+    One by default: threads are opt-in because of an XLA:CPU hang measured on this
+    XLA version (jaxlib 0.10.2): concurrent executions whose fusions are large
+    enough for XLA to split them over its intra-op thread pool (512-member shards
+    on 2 cores) deadlock; shards of at most :data:`THREADED_SHARD` members ran
+    without it in every measurement (``benchmarks/README.md``).
+    """
     env = os.environ.get("DUALROTOR_THREADS")
-    if env:
-        try:
-            n = int(env)
-        except ValueError:
-            raise ValueError(f"DUALROTOR_THREADS={env!r}: expected a whole number >= 1.") from None
-        if n < 1:
-            raise ValueError(f"DUALROTOR_THREADS={env!r}: expected a whole number >= 1.")
-        return n
+    if not env:
+        return 1
     try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+        n = int(env)
+    except ValueError:
+        raise ValueError(f"DUALROTOR_THREADS={env!r}: expected a whole number >= 1.") from None
+    if n < 1:
+        raise ValueError(f"DUALROTOR_THREADS={env!r}: expected a whole number >= 1.")
+    return n
+
+
+#: Largest shard when shards run concurrently (see :func:`default_threads`).
+THREADED_SHARD = 256
 
 
 def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str):
@@ -199,11 +207,11 @@ def run_dynamics(
     (a study computes it once for all its chunks, so that every chunk integrates with
     the same steps); ``n_max`` (default: the batch's largest Nb) is the roller padding.
 
-    ``threads`` (default :func:`default_threads`): a members-last batch (at least
-    :data:`MEMBERS_LAST_FROM` members) is split into that many equal shards (at least
-    :data:`MIN_MEMBERS_PER_THREAD` members each, at most
-    :data:`MAX_MEMBERS_PER_SHARD`), integrated concurrently by one compiled
-    program. Members are independent, so the split changes no result (bitwise;
+    ``threads`` (default :func:`default_threads`, i.e. 1): a members-last batch (at
+    least :data:`MEMBERS_LAST_FROM` members) is split into equal shards (at least
+    :data:`MIN_MEMBERS_PER_THREAD` members each, at most :data:`MAX_MEMBERS_PER_SHARD`,
+    or :data:`THREADED_SHARD` with more than one thread), integrated concurrently by
+    that many threads with one compiled program. Members are independent, so the split changes no result (bitwise;
     tested).
     """
     n_max = int(np.max(batch.bearing.Nb)) if n_max is None else int(n_max)
@@ -221,7 +229,8 @@ def run_dynamics(
     # The layout follows the batch, never the thread count, so that results do
     # not depend on the threads (the two layouts agree to rounding, not bitwise).
     layout = "vmap" if size < MEMBERS_LAST_FROM else "members-last"
-    n = 1 if layout == "vmap" else max(1, min(threads, size // MIN_MEMBERS_PER_THREAD), -(-size // MAX_MEMBERS_PER_SHARD))
+    largest = MAX_MEMBERS_PER_SHARD if threads == 1 else min(MAX_MEMBERS_PER_SHARD, THREADED_SHARD)
+    n = 1 if layout == "vmap" else max(1, min(threads, size // MIN_MEMBERS_PER_THREAD), -(-size // largest))
     shards = _shards(batch, n)
     compiled = _compiled_sweep(shards[0], sched, n_max, float(config.amplitude_bound), layout)
     if len(shards) == 1 or threads == 1:
@@ -257,8 +266,9 @@ def sweep(params, speeds, *, config: SweepConfig | None = None, thermal: bool = 
     thermal : bool
         Also evaluate the friction heat and the bearing temperatures (Eqs. 4-15).
     threads : int, optional
-        CPU threads a batch is split over (default: ``$DUALROTOR_THREADS``, else
-        the cores this process may use); results do not depend on it.
+        CPU threads a batch of 32 or more members is split over (default:
+        ``$DUALROTOR_THREADS``, else 1; 2 on a 2-core CPU measured 1.75x). Results do
+        not depend on it.
 
     Returns
     -------
