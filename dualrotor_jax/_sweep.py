@@ -116,10 +116,11 @@ def default_threads() -> int:
     ``$DUALROTOR_THREADS``, else 1.
 
     One by default: threads are opt-in because of an XLA:CPU hang measured on this
-    XLA version (jaxlib 0.10.2): concurrent executions whose fusions are large
-    enough for XLA to split them over its intra-op thread pool (512-member shards
-    on 2 cores) deadlock; shards of at most :data:`THREADED_SHARD` members ran
-    without it in every measurement (``benchmarks/README.md``).
+    XLA version (jaxlib 0.10.2): two concurrent executions of 512-member shards on 2
+    cores deadlocked (likely: fusions that large are split over XLA's intra-op
+    thread pool, which the waiting executions hold); shards of at most
+    :data:`THREADED_SHARD` members ran without it in every measurement
+    (``benchmarks/README.md``).
     """
     env = os.environ.get("DUALROTOR_THREADS")
     if not env:
