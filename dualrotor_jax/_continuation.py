@@ -18,8 +18,10 @@ the members, and every operation of Eqs. (1)-(3) is a vector operation across
 them. The same functions integrate one member (``batch = ()``). This layout is
 the package's main performance decision: ``vmap`` of a one-member solve puts the
 member axis first inside diffrax's loop (state ``(batch, 29)``), and measured
-3x slower on CPU (``benchmarks/README.md``). Members stay independent: no
-operation mixes them (checked bitwise in ``tests/test_reliability.py``).
+1.3-1.6x slower on CPU from 64 members on (``benchmarks/README.md``); below 8
+members the sweep still vmaps (``_sweep.MEMBERS_LAST_FROM``). Members stay
+independent: no operation mixes them (checked bitwise across shard sizes in
+``tests/test_sweep.py``).
 """
 
 from __future__ import annotations
@@ -154,7 +156,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
             return (y, phase, integrals + part), (steps, fail, _window_statistics(part, T_half)[2])
 
         (y, phase, integrals), (steps, fails, halves) = jax.lax.scan(record_half, (y, phase, zeros), None, length=2)
-        steps_r, fail_r = steps[0] + steps[1], fails[0] | fails[1]
+        steps_r, fail_r = jnp.sum(steps), jnp.any(fails)
         amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals, 2 * T_half)
         variation = jnp.where(dynamic_load > 0, jnp.abs(halves[0] - halves[1]) / jnp.where(dynamic_load > 0, dynamic_load, 1.0), 0.0)
 
@@ -191,15 +193,14 @@ def start_state(params: Params, n_max: int):
     return y0, jnp.zeros((3,) + batch, y0.dtype), status0
 
 
-def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry, *, reverse: bool = False):
-    """Continue ``carry = (state, phases, status)`` over the speeds of ``schedule``
-    (increasing order; ``reverse=True`` visits them decreasing, as a run-down).
+def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry):
+    """Continue ``carry = (state, phases, status)`` over the speeds of ``schedule``,
+    in the schedule's order.
 
     Returns ``(final_carry, outputs)``; outputs are :data:`SPEED_OUTPUTS` over the
-    speeds, in the schedule's (increasing) order either way.
+    speeds, in the schedule's order.
     """
-    step = _speed_step(params, n_max, amplitude_bound)
-    return jax.lax.scan(step, carry, schedule, reverse=reverse)
+    return jax.lax.scan(_speed_step(params, n_max, amplitude_bound), carry, schedule)
 
 
 def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):

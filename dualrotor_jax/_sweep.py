@@ -1,9 +1,9 @@
 """``sweep``: the run-up / run-down of one parameter set or a batch, in one call.
 
 Validation happens here, before anything is compiled; the batch is integrated by
-:func:`~dualrotor_jax._continuation.member_sweep` as one members-last ODE under one
-``jit``, compiled once per study shape (number of members, number of speeds,
-roller padding).
+:func:`~dualrotor_jax._continuation.member_sweep` under one ``jit`` (as one
+members-last ODE, or vmapped below :data:`MEMBERS_LAST_FROM` members), compiled
+once per study shape (number of members, number of speeds, roller padding).
 """
 
 from __future__ import annotations
@@ -87,10 +87,10 @@ def _batched_sweep(params: Params, schedule, n_max: int, amplitude_bound: float,
 
 
 #: Batches with fewer members than this are integrated as a ``vmap`` of one member's
-#: ODE (members first), larger ones as one members-last ODE (split over threads). With a few members,
-#: members first vectorises across the 16 state components instead (batch 1:
-#: 3.7e5 against 2.7e5 member-steps/s); from batch 64 on, members last wins (1.3x
-#: at 64 and 512). The layouts agree to rounding (``tests/test_sweep.py``).
+#: ODE (members first), larger ones as one members-last ODE (split over threads).
+#: With a few members, members first vectorises across the 16 state components
+#: instead (batch 1: 3.7e5 against 2.7e5 member-steps/s); from batch 64 on, members
+#: last wins (1.3x at 64 and 512). The layouts agree to rounding (``tests/test_sweep.py``).
 MEMBERS_LAST_FROM = 8
 
 
@@ -109,6 +109,9 @@ MIN_MEMBERS_PER_THREAD = 16
 #: another on each thread: the step's working set then stays in cache (batch 4096
 #: in one piece: 1.2e6 member-steps/s against 1.8e6 at 512, one core).
 MAX_MEMBERS_PER_SHARD = 512
+
+#: Largest shard when shards run concurrently (see :func:`default_threads`).
+THREADED_SHARD = 256
 
 
 def default_threads() -> int:
@@ -132,10 +135,6 @@ def default_threads() -> int:
     if n < 1:
         raise ValueError(f"DUALROTOR_THREADS={env!r}: expected a whole number >= 1.")
     return n
-
-
-#: Largest shard when shards run concurrently (see :func:`default_threads`).
-THREADED_SHARD = 256
 
 
 def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str):
@@ -212,8 +211,8 @@ def run_dynamics(
     least :data:`MEMBERS_LAST_FROM` members) is split into equal shards (at least
     :data:`MIN_MEMBERS_PER_THREAD` members each, at most :data:`MAX_MEMBERS_PER_SHARD`,
     or :data:`THREADED_SHARD` with more than one thread), integrated concurrently by
-    that many threads with one compiled program. Members are independent, so the split changes no result (bitwise;
-    tested).
+    that many threads with one compiled program. Members are independent, so the
+    split changes no result (bitwise; tested).
     """
     n_max = int(np.max(batch.bearing.Nb)) if n_max is None else int(n_max)
     threads = default_threads() if threads is None else int(threads)
