@@ -57,7 +57,7 @@ def _setup(args):
 def worker_engine(args):
     rss0 = _rss_mb()
     np, _common, dj, speeds, config, batch = _setup(args)
-    import dualrotor_jax._sweep as S
+    import dualrotor_jax._engine.batched as S
 
     rss_import = _rss_mb()
     tiny = dj.SweepConfig(settle_time=0.0, record_revolutions=1)

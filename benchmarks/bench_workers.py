@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 import dualrotor_jax as dj
-from dualrotor_jax._executor import resolve_executor
+from dualrotor_jax._study.executor import resolve_executor
 
 
 def main() -> None:
@@ -35,7 +35,7 @@ def main() -> None:
     speeds = study.speeds
     if args.speed_step:
         speeds = np.arange(speeds[0], speeds[-1] + args.speed_step / 2, args.speed_step)
-    from dualrotor_jax._study import build_axes
+    from dualrotor_jax._study.run import build_axes
 
     axes = build_axes(study.grid)
     n_members = 1 + sum(len(a.values) - 1 for a in axes if not a.thermal_only)

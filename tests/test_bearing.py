@@ -84,7 +84,7 @@ def test_finite_gradient_at_contact_onset():
 def test_hertz_power_matches_pow_over_the_whole_range():
     """The exp/log-free 10/9 power agrees with ``pow`` to a few ulp, from sub-nanometre
     to metre deflections (a diverging member), with the exact derivative."""
-    from dualrotor_jax._bearing import hertz_power
+    from dualrotor_jax._physics.bearing import hertz_power
 
     with jax.enable_x64(True):
         x = jnp.asarray(np.geomspace(1e-200, 1e3, 20001))
@@ -99,7 +99,7 @@ def test_hertz_power_matches_pow_over_the_whole_range():
 def test_physics_functions_follow_a_32_bit_session():
     """Outside the package's entry points the pure functions use the caller's
     precision: float32 works (less accurately), it does not raise."""
-    from dualrotor_jax._bearing import hertz_power
+    from dualrotor_jax._physics.bearing import hertz_power
 
     x = jnp.asarray(np.geomspace(1e-12, 1e-3, 50), dtype=jnp.float32)
     got = hertz_power(x)

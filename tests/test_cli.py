@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax import _sweep
-from dualrotor_jax._cli import main
+from dualrotor_jax._engine import batched as _sweep
+from dualrotor_jax._cli.main import main
 
 TINY = """
 [study]

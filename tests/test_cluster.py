@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax._executor import DaskExecutor
+from dualrotor_jax._study.executor import DaskExecutor
 
 distributed = pytest.importorskip("distributed")
 
@@ -48,7 +48,7 @@ def test_a_killed_worker_costs_only_its_chunk(client, tmp_path):
     import threading
     import time
 
-    from dualrotor_jax._checkpoint import read_partial
+    from dualrotor_jax._results.checkpoint import read_partial
 
     config = dj.SweepConfig(settle_time=0.4, record_revolutions=10)  # chunks of ~1 s
     grid = {"e1": ["2 um", "3 um", "4 um", "5 um", "6 um", "7 um"]}
@@ -74,10 +74,16 @@ def test_a_killed_worker_costs_only_its_chunk(client, tmp_path):
     client.wait_for_workers(2, timeout=120)  # the nanny restarts the killed worker
 
 
+def _restore_version():
+    import dualrotor_jax._version
+
+    dualrotor_jax._version.__version__ = dj.__version__
+
+
 def test_mismatched_worker_version_is_refused(client):
-    def fake_version():
-        import dualrotor_jax
-        dualrotor_jax.__version__ = "0.0.0-other"
+    def fake_version():  # the worker pretends to be another installation
+        import dualrotor_jax._version
+        dualrotor_jax._version.__version__ = "0.0.0-other"
 
     worker = sorted(client.scheduler_info()["workers"])[0]
     client.run(fake_version, workers=[worker])
@@ -85,4 +91,4 @@ def test_mismatched_worker_version_is_refused(client):
         with pytest.raises(ValueError, match="different environment: dualrotor_jax 0.0.0-other"):
             DaskExecutor(client)
     finally:
-        client.run(lambda: setattr(__import__("dualrotor_jax"), "__version__", dj.__version__), workers=[worker])
+        client.run(_restore_version, workers=[worker])

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dualrotor_jax._jumps import find_jumps, jump_table
+from dualrotor_jax._analysis.jumps import find_jumps, jump_table
 
 H = 10.0  # rad/s, speed step of the synthetic grids
 SPEEDS = np.arange(400.0, 1401.0, H)

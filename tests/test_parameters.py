@@ -5,7 +5,7 @@ import json
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax._param_base import PARAMETER_SPEC
+from dualrotor_jax._params.spec import PARAMETER_SPEC
 
 
 def test_defaults_match_bundled_spec():

@@ -17,9 +17,9 @@ import pytest
 import xarray as xr
 
 import dualrotor_jax as dj
-from dualrotor_jax._point import analyze_point, classify_response, commensurate_ratio, line_label
-from dualrotor_jax._point_cli import add_parser
-from dualrotor_jax._point_plot import plot_branches, plot_response, save_point_figures
+from dualrotor_jax._analysis.operating_point import analyze_point, classify_response, commensurate_ratio, line_label
+from dualrotor_jax._cli.point import add_parser
+from dualrotor_jax._plot.operating_point import plot_branches, plot_response, save_point_figures
 
 #: Few speeds: enough for the speed steps' transients to have decayed at the last.
 LINEAR_SPEEDS = np.array([655.0, 665.0, 675.0])

@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dualrotor_jax as dj
-from dualrotor_jax._checkpoint import read_partial
-from dualrotor_jax._param_base import RULES
+from dualrotor_jax._results.checkpoint import read_partial
+from dualrotor_jax._params.spec import RULES
 
 SPEEDS = np.array([400.0, 450.0, 500.0])
 CHEAP = dj.SweepConfig(settle_time=0.1, record_revolutions=5)
@@ -48,7 +48,7 @@ def test_determinism_bitwise():
 
 
 def test_grid_too_large_for_memory_is_refused_with_estimate():
-    from dualrotor_jax import _sweep
+    from dualrotor_jax._engine import batched as _sweep
 
     before = _sweep.TRACE_COUNT
     grid = {"e1": list(np.linspace(1e-6, 9e-6, 400)), "e2": list(np.linspace(1e-6, 9e-6, 400)),
@@ -127,7 +127,7 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tmp_path):
 
 
 def test_resume_of_a_different_study_is_refused(tmp_path):
-    from dualrotor_jax._checkpoint import Checkpoint, CheckpointError
+    from dualrotor_jax._results.checkpoint import Checkpoint, CheckpointError
 
     path = tmp_path / "p.h5"
     Checkpoint(path, "aaaa", 3, definition={}).write(0, {"x": np.zeros(2)})

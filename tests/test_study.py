@@ -144,7 +144,7 @@ def test_load_refuses_foreign_and_truncated_hdf5(product_study, tmp_path):
      ({"e1": 3e-6}, "list")],
 )
 def test_bad_grids_are_refused_before_compiling(grid, match):
-    from dualrotor_jax import _sweep
+    from dualrotor_jax._engine import batched as _sweep
 
     before = _sweep.TRACE_COUNT
     with pytest.raises(ValueError, match=match):

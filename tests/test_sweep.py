@@ -4,11 +4,13 @@ results labelled and recorded."""
 
 import json
 
+import jax
 import numpy as np
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax import _sweep
+from dualrotor_jax._engine import batched as _sweep
+from dualrotor_jax._engine.schedule import make_schedule
 
 # Below the first resonance the response is periodic, so roundoff is not amplified.
 LOW_SPEEDS = np.array([400.0, 420.0, 440.0])
@@ -26,40 +28,45 @@ def batch_result(members):
     return dj.sweep(members, LOW_SPEEDS, config=CHEAP, thermal=False)
 
 
-@pytest.mark.parametrize("members_last_from", [1, 10**9], ids=["members-last", "vmap"])
-def test_batch_equals_loop(members, members_last_from, monkeypatch):
+def _engine(members, *, config=CHEAP, **options):
+    """The engine's outputs for a list of members (through its private seams)."""
+    with jax.enable_x64(True):
+        batch = dj.stack_params(members)
+        schedule = make_schedule(batch, LOW_SPEEDS, config)
+        return _sweep.integrate_batch(batch, schedule, config, **options)
+
+
+@pytest.mark.parametrize("layout", ["members-last", "vmap"])
+def test_batch_equals_loop(members, layout):
     """A batch mixing roller numbers, integrated members last (one ODE for the batch)
     or as a vmap of one member's ODE, equals its members run alone with the same steps.
 
     Members run alone would choose their own (larger) step, so each is run inside a
     batch padded with the batch's finest member, which fixes the common step."""
-    monkeypatch.setattr(_sweep, "MEMBERS_LAST_FROM", members_last_from)
-    batch_result = dj.sweep(members, LOW_SPEEDS, config=CHEAP, thermal=False)
-    monkeypatch.undo()
+    batch_result = _engine(members, layout=layout)
     finest = members[0]  # Nb = 24: the fastest roller-passing frequency
     for i, m in enumerate(members):
         alone = dj.sweep([m, finest], LOW_SPEEDS, config=CHEAP, thermal=False).isel(member=0)
         for var in ("dynamic_load", "amplitude_lp", "amplitude_hp", "mean_force_x", "stressed_rollers"):
-            a = batch_result[var].isel(member=i).values
+            a = batch_result[var][i]
             b = alone[var].values
             np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-14 * np.max(np.abs(b)), err_msg=f"{var}, member {i}")
 
 
-def test_threads_change_no_result(members, monkeypatch):
+def test_threads_change_no_result(members):
     """The batch split into shards run concurrently (2 and 3 threads, the last shard
-    padded) gives bitwise the same dataset, and its first members bitwise the
+    padded) gives bitwise the same outputs, and its first members bitwise the
     results of the smaller batch."""
-    monkeypatch.setattr(_sweep, "MIN_MEMBERS_PER_THREAD", 1)
-    monkeypatch.setattr(_sweep, "MEMBERS_LAST_FROM", 1)
+    seams = {"layout": "members-last", "min_members_per_thread": 1}
     batch = members * 2 + members[:1]  # 7 members: shards of 4 + 3, or 3 + 3 + 1
-    one = dj.sweep(batch, LOW_SPEEDS, config=CHEAP, thermal=False, threads=1)
+    one = _engine(batch, threads=1, **seams)
     for threads in (2, 3):
-        split = dj.sweep(batch, LOW_SPEEDS, config=CHEAP, thermal=False, threads=threads)
-        for var in one.data_vars:
-            np.testing.assert_array_equal(split[var].values, one[var].values, err_msg=f"{var}, {threads} threads")
-    small = dj.sweep(members, LOW_SPEEDS, config=CHEAP, thermal=False)
+        split = _engine(batch, threads=threads, **seams)
+        for var in one:
+            np.testing.assert_array_equal(split[var], one[var], err_msg=f"{var}, {threads} threads")
+    small = _engine(members, **seams)
     for var in ("dynamic_load", "amplitude_lp", "status"):
-        np.testing.assert_array_equal(one[var].isel(member=slice(0, 3)).values, small[var].values)
+        np.testing.assert_array_equal(one[var][:3], small[var])
 
 
 def test_one_compilation_per_study_shape(members):

@@ -21,19 +21,22 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dualrotor_jax as dj
-from dualrotor_jax import _friction, _network, _resistances, _thermal_response
-from dualrotor_jax._config import SweepConfig
-from dualrotor_jax._friction import friction_heat, viscous_friction_torque
-from dualrotor_jax._network import NODES, gauss_seidel, network_system, solve_network
-from dualrotor_jax._resistances import (
+from dualrotor_jax._thermal import friction as _friction
+from dualrotor_jax._thermal import network as _network
+from dualrotor_jax._thermal import resistances as _resistances
+from dualrotor_jax._thermal import response as _thermal_response
+from dualrotor_jax._engine.config import SweepConfig
+from dualrotor_jax._thermal.friction import friction_heat, viscous_friction_torque
+from dualrotor_jax._thermal.network import NODES, gauss_seidel, network_system, solve_network
+from dualrotor_jax._thermal.resistances import (
     ThermalOptions,
     ThermalResistances,
     gazley_nusselt,
     seat_nusselt,
     thermal_resistances,
 )
-from dualrotor_jax._results import provenance_attrs
-from dualrotor_jax._thermal_response import THERMAL_VARIABLES, ThermalFlag, thermal_response
+from dualrotor_jax._results.dataset import provenance_attrs
+from dualrotor_jax._thermal.response import THERMAL_VARIABLES, ThermalFlag, thermal_response
 
 DEFAULTS = dj.default_params()
 
@@ -257,16 +260,10 @@ def test_validity_flags_fire_outside_their_ranges():
 
 
 # -- the public entry point --------------------------------------------------------------
-def test_thermal_response_dataset_contract(monkeypatch):
-    import dualrotor_jax._continuation as continuation
-    import dualrotor_jax._sweep as sweep_module
+def test_thermal_response_dataset_contract():
+    import dualrotor_jax._engine.batched as engine
 
-    def boom(*args, **kwargs):
-        raise AssertionError("thermal_response must not integrate dynamics")
-
-    monkeypatch.setattr(sweep_module, "run_dynamics", boom)
-    monkeypatch.setattr(continuation, "member_sweep", boom)
-
+    integrations = engine.EXECUTION_COUNT
     ds = fake_sweep(DEFAULTS, SPEEDS, LOADS, 6.0)
     before = ds.copy(deep=True)
     out = thermal_response(ds)
@@ -287,6 +284,7 @@ def test_thermal_response_dataset_contract(monkeypatch):
         thermal_response(ds, lam=1.1)
     with pytest.raises(ValueError, match="unknown parameter"):
         thermal_response(ds, viscosity=1.0)
+    assert engine.EXECUTION_COUNT == integrations, "thermal_response must not integrate dynamics"
 
 
 def test_thermal_response_batched_members():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax._trig import MAX_ARGUMENT, sincos
+from dualrotor_jax._physics.trig import MAX_ARGUMENT, sincos
 
 
 @pytest.mark.parametrize("bound", [np.pi / 4, 10.0, 1e3, 1e5, MAX_ARGUMENT])

@@ -2,7 +2,7 @@
 and the flat parameter vector the hand-written baselines read.
 
 Every baseline integrates exactly what the engine integrates: the same speeds,
-the same per-speed windows and steps (``dualrotor_jax._config.step_schedule``),
+the same per-speed windows and steps (``dualrotor_jax._engine.config.step_schedule``),
 the same start state (the engine's ``gravity_equilibrium``), continuous phases,
 run-up then run-down, and the same record-window statistics (Eq. 3, RMS
 amplitudes, stressed rollers), integrated with the RK4 weights as the engine's
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 import dualrotor_jax as dj
-from dualrotor_jax._config import SweepConfig, step_schedule
+from dualrotor_jax._engine.config import SweepConfig, step_schedule
 
 #: Order of the scalar parameters in :func:`flat_params`.
 PARAM_NAMES = (
@@ -78,7 +78,7 @@ def start_states(batch, n_max: int | None = None) -> np.ndarray:
     """The engine's run-up start (gravity equilibrium at rest), ``(members, 16)``."""
     import jax
 
-    from dualrotor_jax._rotor import gravity_equilibrium
+    from dualrotor_jax._physics.rotor import gravity_equilibrium
 
     Nb = np.asarray(batch.bearing.Nb)
     n_max = int(Nb.max()) if n_max is None else n_max

@@ -5,7 +5,7 @@ a ``lax.scan`` over speeds, ``vmap``ped over members, without diffrax.
 batch (one ODE of state ``(16, members)``, no vmap, the engine's XLA:CPU options,
 one thread): engine / that floor isolates what diffrax costs.
 
-It calls the package's own physics (``dualrotor_jax._rotor.rotor_rhs`` and
+It calls the package's own physics (``dualrotor_jax._physics.rotor.rotor_rhs`` and
 ``speed_case``) and the same schedule, start state, phases and statistics as the
 engine, so only the integration layer differs: what the engine's diffrax layer
 costs is (engine time) / (this time).
@@ -27,7 +27,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _common  # noqa: E402
 
-from dualrotor_jax._rotor import rotor_rhs, speed_case  # noqa: E402
+from dualrotor_jax._physics.rotor import rotor_rhs, speed_case  # noqa: E402
 
 _TWO_PI = 2.0 * np.pi
 
@@ -109,7 +109,7 @@ def compiled(batch, speeds, config, n_max=None, rhs=rotor_rhs, layout="vmap"):
             fn = jax.jit(jax.vmap(lambda p, y: member_sweep(p, sched, n_max, y, rhs)))
             args = (batch, y0)
         elif layout == "members-last":
-            from dualrotor_jax._sweep import CPU_COMPILER_OPTIONS
+            from dualrotor_jax._engine.batched import CPU_COMPILER_OPTIONS
 
             fn = jax.jit(
                 lambda p, y: jnp.moveaxis(member_sweep(p, sched, n_max, y, rhs), -1, 0),

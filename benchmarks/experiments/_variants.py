@@ -1,7 +1,7 @@
 """Benchmark-only copies of the engine's right-hand side with one idea changed each.
 
-Physics identical to ``dualrotor_jax._rotor.rotor_rhs`` (Eq. 1) and
-``dualrotor_jax._bearing.bearing_force`` (Eq. 2); only how the Hertz power and the
+Physics identical to ``dualrotor_jax._physics.rotor.rotor_rhs`` (Eq. 1) and
+``dualrotor_jax._physics.bearing.bearing_force`` (Eq. 2); only how the Hertz power and the
 roller sum are computed, or how the batch is laid out, differs. Nothing here is
 used by the package.
 
@@ -32,7 +32,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from dualrotor_jax._rotor import N_DOF
+from dualrotor_jax._physics.rotor import N_DOF
 
 HERTZ = 10.0 / 9.0
 
@@ -155,7 +155,7 @@ def make_bearing_window(K: int, power=pow_pow):
 
 
 def make_rhs(bearing):
-    """Eq. (1a)-(1h) as in ``dualrotor_jax._rotor.rotor_rhs`` with ``bearing`` for Eq. (2).
+    """Eq. (1a)-(1h) as in ``dualrotor_jax._physics.rotor.rotor_rhs`` with ``bearing`` for Eq. (2).
 
     Returns ``(dy, Fx, Fy, n_contact)``; ``bearing`` also returns a 'missed' count,
     stashed in ``MISSED`` via the returned n_contact's companion (see ``rhs_missed``).

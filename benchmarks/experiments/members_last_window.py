@@ -25,8 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 
 import dualrotor_jax as dj
-from dualrotor_jax._continuation import solve_window, start_state, state_field
-from dualrotor_jax._rotor import rotor_rhs, speed_case
+from dualrotor_jax._engine.continuation import solve_window, start_state, state_field
+from dualrotor_jax._physics.rotor import rotor_rhs, speed_case
 
 N_MAX, OMEGA, STEPS = 24, 850.0, 400
 

@@ -34,7 +34,7 @@ jax.config.update("jax_enable_x64", True)
 import _common  # noqa: E402
 import _variants as V  # noqa: E402
 
-from dualrotor_jax._rotor import rotor_rhs, speed_case  # noqa: E402
+from dualrotor_jax._physics.rotor import rotor_rhs, speed_case  # noqa: E402
 
 
 def _time(fn, *a, reps=5):

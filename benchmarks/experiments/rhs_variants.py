@@ -53,7 +53,7 @@ jax.config.update("jax_enable_x64", True)
 import _common  # noqa: E402
 import _variants as V  # noqa: E402
 
-from dualrotor_jax._rotor import rotor_rhs, speed_case  # noqa: E402
+from dualrotor_jax._physics.rotor import rotor_rhs, speed_case  # noqa: E402
 
 
 def _pkg_rhs(t, y, case):
@@ -104,7 +104,7 @@ def member_window(rhs, n_max, omega1, dt, n_steps):
 def engine_window(n_max, omega1, dt, n_steps):
     """The engine's diffrax window (private API; None if it changed)."""
     try:
-        from dualrotor_jax._continuation import _settle_field, _window
+        from dualrotor_jax._engine.continuation import _settle_field, _window
     except ImportError:
         return None
 

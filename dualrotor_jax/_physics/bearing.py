@@ -26,7 +26,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._trig import sincos
+from .trig import sincos
 
 __all__ = ["RollerGeometry", "roller_geometry", "hertz_contact", "bearing_force"]
 

@@ -24,14 +24,14 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ._friction import friction_heat
-from ._network import GS_MAX_ITERATIONS, GS_TOLERANCE, NODES, network_system, solve_network
-from ._param_base import group_meta
-from ._parameters import Params, ThermalParams, resolve_name
-from ._resistances import ThermalOptions, thermal_resistances
-from ._results import params_from_dataset
-from ._status import Status
-from ._x64 import float64
+from .friction import friction_heat
+from .network import GS_MAX_ITERATIONS, GS_TOLERANCE, NODES, network_system, solve_network
+from .._params.spec import group_meta
+from .._params.groups import Params, ThermalParams, resolve_name
+from .resistances import ThermalOptions, thermal_resistances
+from .._results.dataset import params_from_dataset
+from .._engine.status import Status
+from .._engine.x64 import float64
 
 __all__ = ["ThermalFlag", "THERMAL_VARIABLES", "thermal_response", "thermal_flag_table"]
 

@@ -19,6 +19,8 @@ import tempfile
 
 import numpy as np
 
+from .._version import __version__
+
 __all__ = ["Checkpoint", "CheckpointError", "PARTIAL_SCHEMA", "read_partial"]
 
 PARTIAL_SCHEMA = "dualrotor-jax/partial/1"
@@ -64,8 +66,6 @@ class Checkpoint:
     """
 
     def __init__(self, path, digest: str, n_chunks: int, *, definition: dict, resume: bool = False):
-        from . import __version__
-
         self.path = pathlib.Path(path)
         self.digest = digest
         self.n_chunks = int(n_chunks)

@@ -3,7 +3,7 @@ and bearing forces at one LP speed on a chosen branch (the paper's Figs. 5-8).
 
 The branch is reached the way :func:`~dualrotor_jax.sweep` reaches it: the same
 continuation (:func:`~dualrotor_jax._continuation.run_branch`), the same speed grid
-and the same per-speed windows and steps (:func:`~dualrotor_jax._sweep.make_schedule`).
+and the same per-speed windows and steps (:func:`~dualrotor_jax._engine.schedule.make_schedule`).
 At the requested speed the sweep's settle window is integrated as the sweep does it,
 and then, in place of the sweep's record window, a longer recorded window from the
 same state with the trajectory saved (the only place in the package that saves one:
@@ -52,14 +52,16 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ._config import SweepConfig
-from ._continuation import _window, phase_rates, run_branch, solve_window, start_state, state_field
-from ._parameters import Params
-from ._results import VARIABLES, provenance_attrs
-from ._rotor import N_DOF, rotor_rhs, speed_case
-from ._status import Status
-from ._sweep import as_batch, check_physics, check_speeds, make_schedule
-from ._x64 import float64
+from .._engine.config import SweepConfig
+from .._engine.continuation import _window, phase_rates, run_branch, solve_window, start_state, state_field
+from .._params.groups import Params
+from .._params.spec import default_speeds
+from .._results.dataset import VARIABLES, provenance_attrs
+from .._physics.rotor import N_DOF, rotor_rhs, speed_case
+from .._engine.status import Status
+from .._engine.schedule import check_physics, check_speeds, make_schedule
+from .._params.batch import as_batch
+from .._engine.x64 import float64
 
 __all__ = [
     "analyze_point",
@@ -71,7 +73,7 @@ __all__ = [
 ]
 
 #: The paper's (and the package's default) LP speed grid, rad/s.
-DEFAULT_SPEEDS = np.arange(400.0, 1401.0, 10.0)
+DEFAULT_SPEEDS = default_speeds()
 
 #: Values of ``response_type``.
 RESPONSE_TYPES = ("periodic", "quasi-periodic", "other")

@@ -16,6 +16,11 @@ import sys
 
 import numpy as np
 
+from .._analysis.operating_point import analyze_point
+from .._params.groups import default_params
+from .._plot.operating_point import save_point_figures
+from .._results.files import check_output_path, save
+
 __all__ = ["add_parser", "run_point", "point_summary"]
 
 _UM = 1e6
@@ -62,15 +67,13 @@ def _parse_value(text: str):
 
 
 def _parse_params(items):
-    import dualrotor_jax as dj
-
     overrides = {}
     for item in items:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise ValueError(f"--param {item!r}: expected NAME=VALUE.")
         overrides[name.strip()] = _parse_value(value.strip())
-    return dj.default_params(**overrides)
+    return default_params(**overrides)
 
 
 def _parse_speeds(text):
@@ -134,8 +137,6 @@ def point_summary(ds, n_lines: int = 6) -> str:
 
 def run_point(args) -> int:
     """Run the ``point`` subcommand from a parsed namespace; returns the exit status."""
-    from ._io import check_output_path, save
-    from ._point import analyze_point
 
     try:
         if args.output:
@@ -151,8 +152,6 @@ def run_point(args) -> int:
     if args.output:
         print(f"wrote {save(ds, args.output)}")
     if args.plot:
-        from ._point_plot import save_point_figures
-
         for path in save_point_figures(ds, args.plot):
             print(f"wrote {path}")
     return 0 if not np.any(np.atleast_1d(ds["status"].values)) else 1

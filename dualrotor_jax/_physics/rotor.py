@@ -17,9 +17,9 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._bearing import RollerGeometry, bearing_force, roller_geometry
-from ._parameters import Params
-from ._trig import sincos
+from .bearing import RollerGeometry, bearing_force, roller_geometry
+from .._params.groups import Params
+from .trig import sincos
 
 __all__ = [
     "SpeedCase",

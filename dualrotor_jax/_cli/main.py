@@ -16,12 +16,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pathlib
 import sys
 
 import numpy as np
 import xarray as xr
+
+from .._analysis.jumps import find_jumps, jump_table
+from .._engine.status import Status
+from .._plot.sweep import plot_result
+from .._results.files import check_output_path, load
+from .._study.executor import resolve_executor
+from .._study.study_file import default_study, read_study
+from .._version import __version__
+from .point import add_parser as add_point_parser
 
 __all__ = ["main"]
 
@@ -32,7 +40,6 @@ class CLIError(Exception):
 
 def _summary_lines(result) -> list[str]:
     """A compact description of a result: dims, grid, failures, jumps."""
-    from ._jumps import find_jumps, jump_table
 
     lines = []
     items = (
@@ -58,8 +65,6 @@ def _summary_lines(result) -> list[str]:
         if "status" in ds:
             bad = int(np.count_nonzero(ds.status.values))
             if bad:
-                from ._status import Status
-
                 codes = np.unique(ds.status.values[ds.status.values != 0])
                 names = sorted({f.name for c in codes for f in Status if f.value and c & f.value})
                 lines.append(f"{head}FAILURES: {bad} of {ds.status.size} (member, direction, speed) "
@@ -74,9 +79,6 @@ def _summary_lines(result) -> list[str]:
 
 
 def _cmd_run(args) -> int:
-    from ._io import check_output_path
-    from ._study_file import default_study, read_study
-
     study = read_study(args.study) if args.study else default_study()
     out = check_output_path(pathlib.Path(args.output or f"{study.name}.h5"))
     if out.exists() and not (args.force or args.resume):
@@ -85,17 +87,16 @@ def _cmd_run(args) -> int:
         raise CLIError(f"{out}: nothing to resume.")
     plot_vars = list(study.plot_vars) or ["dynamic_load", "amplitude_lp", "T_r"]
     progress = False if args.no_progress else None
-    if args.threads is not None:
-        if args.threads < 1:
-            raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
-        os.environ["DUALROTOR_THREADS"] = str(args.threads)  # read by run_dynamics
+    if args.threads is not None and args.threads < 1:
+        raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
     executor = None
     if args.workers is not None or args.scheduler is not None:
-        from ._executor import resolve_executor
-
         executor = resolve_executor(workers=args.workers, scheduler=args.scheduler)
     try:
-        result = study.run(progress=progress, output=out, resume=args.resume, overwrite=args.force, executor=executor)
+        result = study.run(
+            progress=progress, output=out, resume=args.resume, overwrite=args.force, executor=executor,
+            threads=args.threads,
+        )
     finally:
         if executor is not None:
             executor.close()
@@ -103,8 +104,6 @@ def _cmd_run(args) -> int:
     for line in _summary_lines(result):
         print(line)
     if args.plot:
-        from ._plot import plot_result
-
         for p in plot_result(result, plot_vars, args.plot, stem=study.name):
             print(f"plot {p}")
     if args.strict and _has_failures(result):
@@ -119,8 +118,6 @@ def _has_failures(result) -> bool:
 
 
 def _cmd_info(args) -> int:
-    from ._io import load
-
     result = load(args.file)
     for line in _summary_lines(result):
         print(line)
@@ -128,9 +125,6 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from ._io import load
-    from ._plot import plot_result
-
     result = load(args.file)
     outdir = pathlib.Path(args.output or ".")
     stem = pathlib.Path(args.file).stem
@@ -141,7 +135,6 @@ def _cmd_plot(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dualrotor", description="Dual-rotor inter-shaft bearing dynamics and thermal studies.")
-    from . import __version__
 
     parser.add_argument("--version", action="version", version=f"dualrotor-jax {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -170,12 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("-o", "--output", metavar="DIR", help="folder for the PNG files (default: .)")
     plot.set_defaults(func=_cmd_plot)
 
-    try:
-        from ._point_cli import add_parser as add_point_parser
-    except ImportError:  # pragma: no cover - the point analysis is optional
-        pass
-    else:
-        add_point_parser(sub)
+    add_point_parser(sub)
     return parser
 
 

@@ -11,6 +11,7 @@ program (the last chunk is padded), with a step schedule common to the whole stu
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import os
@@ -21,13 +22,20 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from ._config import SweepConfig
-from ._param_base import ParamMeta
-from ._parameters import Params, default_params, resolve_name, stack_params
-from ._results import select_members, sweep_dataset
-from ._sweep import check_physics, check_speeds, make_schedule
-from ._units import to_unit
-from ._x64 import float64
+from .._engine.config import SweepConfig
+from .._params.spec import ParamMeta
+from .._params.batch import stack_params
+from .._params.groups import Params, default_params, resolve_name
+from .._results.dataset import select_members, sweep_dataset
+from .._engine.schedule import check_physics, check_speeds, make_schedule
+from .._params.units import to_unit
+from .._engine.x64 import float64
+
+from .._results.checkpoint import Checkpoint
+from .._results.files import check_output_path, save
+from .._thermal.response import thermal_response
+from .._version import __version__
+from .executor import LocalExecutor, resolve_executor
 
 __all__ = ["run_study", "StudyAxis", "build_axes", "MODES"]
 
@@ -132,7 +140,6 @@ def integrate_members(
     taken from it and every new chunk is written to it as soon as it is done. The
     chunks run on ``executor`` (see :mod:`dualrotor_jax._executor`).
     """
-    from ._executor import LocalExecutor
 
     everyone = stack_params(members)
     check_physics(everyone)
@@ -176,7 +183,6 @@ def _thermal_points(base: Params, axes: list[StudyAxis]):
 def _with_thermal(ds_members: xr.Dataset, base: Params, thermal_axes: list[StudyAxis], method: str) -> xr.Dataset:
     """Evaluate the thermal network for every combination of thermal-only values,
     broadcasting over the members; thermal axes become dims."""
-    from ._thermal_response import thermal_response
 
     if not thermal_axes:
         return thermal_response(ds_members, base.thermal, method=method)
@@ -211,8 +217,6 @@ def _grid_dataset(ds_members, member_index, base, axes, mode, method) -> xr.Data
     dyn = [a for a in axes if not a.thermal_only]
     therm = [a for a in axes if a.thermal_only]
     if mode == "zip":
-        from ._thermal_response import thermal_response
-
         pieces = []
         for i, m in enumerate(member_index):
             point = {a.name: a.values[i] for a in therm}
@@ -254,9 +258,7 @@ def _study_attrs(ds: xr.Dataset, definition: dict, base: Params, n_members: int)
 
 def study_digest(definition: dict, base: Params) -> str:
     """Hash of everything that determines a study's result, and the package version."""
-    import hashlib
 
-    from . import __version__
 
     payload = {k: v for k, v in definition.items() if k != "name"}
     payload["base_parameters"] = {k: e["value"] for k, e in base.to_dict().items()}
@@ -303,6 +305,7 @@ def run_study(
     resume: bool = False,
     overwrite: bool = False,
     executor=None,
+    threads: int | None = None,
 ):
     """Run a whole parametric study in one call.
 
@@ -343,6 +346,9 @@ def run_study(
         Where the chunks run: ``None`` (this process), a ``distributed.Client``, a
         Dask scheduler address, or a number of local worker processes. Results are
         bitwise those of a single-process run with the same ``chunk_size``.
+    threads : int, optional
+        In this process: threads each chunk is split over (default 1, or
+        ``$DUALROTOR_THREADS``); results do not depend on it. Dask workers run one.
 
     Returns
     -------
@@ -420,9 +426,6 @@ def run_study(
     }
     checkpoint = None
     if output is not None:
-        from ._checkpoint import Checkpoint
-        from ._io import check_output_path
-
         output = check_output_path(output)
         if output.exists() and not (resume or overwrite):
             raise ValueError(f"{output} exists; pass overwrite=True (--force) to replace it or resume=True (--resume).")
@@ -430,9 +433,8 @@ def run_study(
             output, study_digest(definition, base), n_chunks(len(members), chunk_size),
             definition=definition, resume=resume,
         )
-    from ._executor import resolve_executor
 
-    runner = resolve_executor(executor)
+    runner = resolve_executor(executor, threads=threads)
     try:
         ds_members = integrate_members(
             member_params, speeds, config, chunk_size=chunk_size, progress=progress,
@@ -464,7 +466,5 @@ def run_study(
         )
     result.attrs["study_digest"] = digest
     if output is not None:
-        from ._io import save
-
         save(result, output)
     return result

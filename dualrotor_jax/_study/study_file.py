@@ -32,12 +32,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._config import SweepConfig
-from ._param_base import PARAMETER_SPEC
-from ._parameters import Params, default_params
-from ._study import MODES, build_axes, run_study
-from ._sweep import check_speeds
-from ._units import to_unit
+from .._engine.config import SweepConfig
+from .._params.spec import default_speeds
+from .._params.groups import Params, default_params
+from .run import MODES, build_axes, run_study
+from .._engine.schedule import check_speeds
+from .._params.units import to_unit
 
 __all__ = ["StudyDefinition", "StudyFileError", "read_study", "default_study"]
 
@@ -101,7 +101,7 @@ class StudyDefinition:
             "plot_vars": list(self.plot_vars),
         }
 
-    def run(self, *, progress: bool | None = None, output=None, resume: bool = False, overwrite: bool = False, executor=None):
+    def run(self, *, progress: bool | None = None, output=None, resume: bool = False, overwrite: bool = False, executor=None, threads: int | None = None):
         """Run the study; with ``output``, checkpointed there and saved there."""
         result = run_study(
             self.grid,
@@ -118,6 +118,7 @@ class StudyDefinition:
             resume=resume,
             overwrite=overwrite,
             executor=executor,
+            threads=threads,
         )
         return result
 
@@ -211,7 +212,7 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
         raise _err(path, "[params]", str(exc)) from None
     params_si = {}
     for key, value in params.items():
-        from ._parameters import resolve_name
+        from .._params.groups import resolve_name
 
         meta = resolve_name(key) if key != "allow_any_lam" else None
         if meta is None:
@@ -230,7 +231,7 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
     if "speeds" in raw:
         speeds = _parse_speeds(path, raw["speeds"])
     else:
-        speeds = _default_speeds()
+        speeds = default_speeds()
     solver = _parse_solver(path, raw.get("solver", {}))
     plot_vars = raw.get("plot", {}).get("vars", [])
     if not isinstance(plot_vars, list) or not all(isinstance(v, str) for v in plot_vars):
@@ -262,12 +263,6 @@ def read_study(path) -> StudyDefinition:
     except UnicodeDecodeError:
         raise StudyFileError(f"{path}: not a text file.") from None
     return parse_study(raw, str(path))
-
-
-def _default_speeds() -> np.ndarray:
-    s = PARAMETER_SPEC["sweep"]
-    start, stop, step = s["speed_start"]["value"], s["speed_stop"]["value"], s["speed_step"]["value"]
-    return start + step * np.arange(int(round((stop - start) / step)) + 1)
 
 
 def default_study() -> StudyDefinition:

@@ -19,7 +19,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-__all__ = ["PARAMETER_SPEC", "ParamMeta", "param_field", "check_group", "document_group"]
+__all__ = ["PARAMETER_SPEC", "ParamMeta", "param_field", "check_group", "document_group", "default_speeds"]
 
 
 def _load_spec() -> dict[str, Any]:
@@ -144,3 +144,10 @@ def document_group(cls, intro: str) -> None:
         )
     cls.__doc__ = "\n".join(lines)
 
+
+def default_speeds() -> np.ndarray:
+    """The default LP speed grid omega_1 (rad/s), from ``parameters.json`` section
+    ``sweep``: 400-1400 rad/s in 10 rad/s steps (the paper's Figs. 4 and 9-19)."""
+    s = PARAMETER_SPEC["sweep"]
+    start, stop, step = s["speed_start"]["value"], s["speed_stop"]["value"], s["speed_step"]["value"]
+    return start + step * np.arange(int(round((stop - start) / step)) + 1)

@@ -13,10 +13,12 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._config import SweepConfig
-from ._param_base import group_meta
-from ._parameters import Params, default_params, stack_params
-from ._status import status_table
+from .._engine.config import SweepConfig
+from .._params.spec import group_meta
+from .._params.batch import stack_params
+from .._params.groups import Params, default_params
+from .._engine.status import status_table
+from .._version import __version__
 
 __all__ = ["VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs", "select_members"]
 
@@ -41,12 +43,6 @@ _COORDS = {
 }
 
 
-def _version() -> str:
-    from . import __version__
-
-    return __version__
-
-
 def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
     """attrs recording every parameter with its source, the solver settings and the
     versions of the package and of JAX/diffrax."""
@@ -69,7 +65,7 @@ def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
         ),
         "solver": json.dumps(config.to_dict()),
         "status_codes": status_table(),
-        "dualrotor_jax_version": _version(),
+        "dualrotor_jax_version": __version__,
         "jax_version": jax.__version__,
         "diffrax_version": diffrax.__version__,
         "model": "Gao, Hou, Chen et al., Nonlinear Dynamics: Eqs. (1)-(15) as in MODEL.md",

@@ -14,39 +14,40 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import diffrax
+import jax
+
+from .. import _version
+from .._engine.batched import integrate_batch
+
 __all__ = ["resolve_executor", "LocalExecutor", "DaskExecutor"]
 
 
 def integrate_chunk(batch, schedule: dict, config, n_max: int, threads: int | None = None) -> dict:
     """One chunk's dynamics (runs in a worker process too): float64 NumPy outputs.
-    ``threads``: see :func:`~dualrotor_jax._sweep.run_dynamics` (a Dask worker runs
+    ``threads``: see :func:`~dualrotor_jax._engine.batched.integrate_batch` (a Dask worker runs
     one thread per task: Dask's worker threads already run chunks side by side)."""
-    import jax
-
-    from ._sweep import run_dynamics
-
     with jax.enable_x64(True):
-        return run_dynamics(batch, schedule, config, n_max=n_max, threads=threads)
+        return integrate_batch(batch, schedule, config, n_max=n_max, threads=threads)
 
 
 class LocalExecutor:
-    """Run the chunks one after another in this process."""
+    """Run the chunks one after another in this process, each split over
+    ``threads`` threads (see :func:`~dualrotor_jax._engine.batched.integrate_batch`)."""
+
+    def __init__(self, threads: int | None = None):
+        self.threads = threads
 
     def run(self, tasks: dict[int, tuple], on_done: Callable[[int, dict], None]) -> None:
         for index, args in tasks.items():
-            on_done(index, integrate_chunk(*args))
+            on_done(index, integrate_chunk(*args, threads=self.threads))
 
     def close(self) -> None:
         pass
 
 
 def _worker_versions():
-    import diffrax
-    import jax
-
-    import dualrotor_jax
-
-    return {"dualrotor_jax": dualrotor_jax.__version__, "jax": jax.__version__, "diffrax": diffrax.__version__}
+    return {"dualrotor_jax": _version.__version__, "jax": jax.__version__, "diffrax": diffrax.__version__}
 
 
 class DaskExecutor:
@@ -102,14 +103,15 @@ class DaskExecutor:
                 cluster.close()
 
 
-def resolve_executor(executor=None, *, workers: int | None = None, scheduler: str | None = None):
+def resolve_executor(executor=None, *, workers: int | None = None, scheduler: str | None = None, threads: int | None = None):
     """An executor from what a user passed: ``None``/``"local"`` (this process), a
     ``distributed.Client``, a scheduler address (``"tcp://host:8786"``), or a
-    number of local worker processes (a ``LocalCluster`` on this machine)."""
+    number of local worker processes (a ``LocalCluster`` on this machine).
+    ``threads`` applies to the local executor (Dask workers run one thread a task)."""
     if isinstance(executor, (LocalExecutor, DaskExecutor)):
         return executor
     if executor == "local" or (executor is None and workers is None and scheduler is None):
-        return LocalExecutor()
+        return LocalExecutor(threads=threads)
     from distributed import Client, LocalCluster
 
     if isinstance(executor, Client):

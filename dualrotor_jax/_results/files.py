@@ -15,6 +15,9 @@ import tempfile
 
 import xarray as xr
 
+from .._version import __version__
+from .checkpoint import PARTIAL_SCHEMA
+
 __all__ = ["save", "load", "SCHEMA", "ResultFileError"]
 
 #: Version of the layout of result files (attrs, dims, variable names).
@@ -34,8 +37,6 @@ def _encoding(ds: xr.Dataset) -> dict:
 
 
 def _stamp(ds: xr.Dataset) -> xr.Dataset:
-    from . import __version__
-
     ds = ds.copy()
     ds.attrs.setdefault("dualrotor_jax_version", __version__)
     ds.attrs["dualrotor_schema"] = SCHEMA
@@ -66,8 +67,6 @@ def save(result, path) -> pathlib.Path:
         if isinstance(result, xr.DataTree):
             tree = result.copy()
             tree.attrs["dualrotor_schema"] = SCHEMA
-            from . import __version__
-
             tree.attrs.setdefault("dualrotor_jax_version", __version__)
             encoding = {
                 node.path: _encoding(node.to_dataset(inherit=False))
@@ -111,7 +110,6 @@ def load(path):
             f"{str(p)!r}: cannot be read as HDF5/netCDF (truncated or not HDF5?): {exc}"
         ) from None
     schema = root.get("dualrotor_schema")
-    from ._checkpoint import PARTIAL_SCHEMA
 
     if schema == PARTIAL_SCHEMA:
         raise ResultFileError(

@@ -30,10 +30,10 @@ import diffrax
 import jax
 import jax.numpy as jnp
 
-from ._parameters import Params
-from ._rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case
-from ._solver import RK4
-from ._status import Status
+from .._params.groups import Params
+from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case
+from .rk4 import RK4
+from .status import Status
 
 __all__ = [
     "member_sweep",

@@ -22,14 +22,14 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from ._param_base import (
+from .spec import (
     ParamMeta,
     check_group,
     document_group,
     group_meta,
     param_field,
 )
-from ._units import to_unit
+from .units import to_unit
 
 __all__ = [
     "RotorParams",
@@ -38,7 +38,6 @@ __all__ = [
     "ThermalParams",
     "Params",
     "default_params",
-    "stack_params",
     "resolve_name",
     "parameter_table",
 ]
@@ -336,26 +335,3 @@ def default_params(**overrides) -> Params:
     (1.1, 5e-06)
     """
     return Params().replace(**overrides) if overrides else Params()
-
-
-def stack_params(members) -> Params:
-    """Stack a sequence of single parameter sets into one batch (leading axis)."""
-    members = list(members)
-    if not members:
-        raise ValueError("stack_params: empty list of parameter sets.")
-    for i, m in enumerate(members):
-        if not isinstance(m, Params):
-            raise TypeError(f"stack_params: member {i} is {type(m).__name__}, not Params.")
-        if m.batch_shape != ():
-            raise ValueError(f"stack_params: member {i} is already a batch.")
-    statics = {m.operating.allow_any_lam for m in members}
-    if len(statics) > 1:
-        members = [m.replace(allow_any_lam=True) for m in members]
-    return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *members)
-
-
-def unstack_params(batch: Params) -> list[Params]:
-    """The members of a batch as single parameter sets."""
-    (n,) = batch.batch_shape
-    return [jax.tree.map(lambda x, i=i: np.asarray(x)[i], batch) for i in range(n)]
-

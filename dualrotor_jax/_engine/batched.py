@@ -1,0 +1,189 @@
+"""Integrating a batch: the compiled run-up / run-down of many members at once.
+
+A batch is integrated by :func:`~dualrotor_jax._engine.continuation.member_sweep`
+under one ``jit`` (as one members-last ODE, or vmapped below
+:data:`MEMBERS_LAST_FROM` members), compiled once per shape (number of members,
+number of speeds, roller padding) and split into shards over threads.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._params.groups import Params
+from .config import SweepConfig
+from .continuation import SPEED_OUTPUTS, member_sweep
+
+__all__ = ["integrate_batch", "default_threads", "MEMBERS_LAST_FROM"]
+
+#: Number of times the batched sweep has been traced (one per compiled study shape).
+TRACE_COUNT = 0
+
+#: Number of calls of :func:`integrate_batch` (tests check that thermal-only work
+#: integrates nothing).
+EXECUTION_COUNT = 0
+
+
+def _integrate_program(params: Params, schedule, n_max: int, amplitude_bound: float, layout: str):
+    global TRACE_COUNT
+    TRACE_COUNT += 1
+    if layout == "vmap":  # members first: one member's ODE, vmapped
+        return jax.vmap(lambda p: member_sweep(p, schedule, n_max, amplitude_bound))(params)
+    out = member_sweep(params, schedule, n_max, amplitude_bound)  # (2, speeds, members)
+    return tuple(jnp.moveaxis(v, -1, 0) for v in out)
+
+
+#: Batches with fewer members than this are integrated as a ``vmap`` of one member's
+#: ODE (members first), larger ones as one members-last ODE (split over threads).
+#: With a few members, members first vectorises across the 16 state components
+#: instead (batch 1: 3.7e5 against 2.7e5 member-steps/s); from batch 64 on, members
+#: last wins (1.3x at 64 and 512). The layouts agree to rounding (``tests/test_sweep.py``).
+MEMBERS_LAST_FROM = 8
+
+
+#: XLA:CPU options of the compiled sweep. 512-bit vectors: measured 1.3x on the
+#: members-last step where the CPU has AVX-512 (``benchmarks/README.md``); LLVM
+#: caps the width at what the CPU supports, so elsewhere it changes nothing.
+CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512}
+
+_COMPILED: dict = {}
+
+#: Members per thread below which a batch is not split (the step is then too small
+#: for a second thread to pay off).
+MIN_MEMBERS_PER_THREAD = 16
+
+#: Larger batches are integrated in shards of at most this many members, one after
+#: another on each thread: the step's working set then stays in cache (batch 4096
+#: in one piece: 1.2e6 member-steps/s against 1.8e6 at 512, one core).
+MAX_MEMBERS_PER_SHARD = 512
+
+#: Largest shard when shards run concurrently (see :func:`default_threads`).
+THREADED_SHARD = 256
+
+
+def default_threads() -> int:
+    """Threads :func:`integrate_batch` splits a batch over when the caller does not say:
+    ``$DUALROTOR_THREADS``, else 1.
+
+    One by default: threads are opt-in because of an XLA:CPU hang measured on this
+    XLA version (jaxlib 0.10.2): two concurrent executions of 512-member shards on 2
+    cores deadlocked (likely: fusions that large are split over XLA's intra-op
+    thread pool, which the waiting executions hold); shards of at most
+    :data:`THREADED_SHARD` members ran without it in every measurement
+    (``benchmarks/README.md``).
+    """
+    env = os.environ.get("DUALROTOR_THREADS")
+    if not env:
+        return 1
+    try:
+        n = int(env)
+    except ValueError:
+        raise ValueError(f"DUALROTOR_THREADS={env!r}: expected a whole number >= 1.") from None
+    if n < 1:
+        raise ValueError(f"DUALROTOR_THREADS={env!r}: expected a whole number >= 1.")
+    return n
+
+
+def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str):
+    """The compiled batched sweep for a shard's shape, compiled once per shape
+    (and backend) and shared by the threads."""
+    backend = jax.default_backend()
+    key = (
+        jax.tree.structure(shard),
+        tuple((np.shape(x), np.asarray(x).dtype.str) for x in jax.tree.leaves(shard)),
+        tuple(np.shape(x) for x in sched),
+        n_max,
+        amplitude_bound,
+        backend,
+        layout,
+    )
+    compiled = _COMPILED.get(key)
+    if compiled is None:
+        options = CPU_COMPILER_OPTIONS if backend == "cpu" else None
+        fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout"), compiler_options=options)
+        compiled = fn.lower(shard, sched, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout).compile()
+        _COMPILED[key] = compiled
+    return compiled
+
+
+def _shards(batch: Params, n: int) -> list[Params]:
+    """``batch`` split into at most ``n`` equal shards (the last padded with copies
+    of the last member, which are dropped afterwards)."""
+    (size,) = batch.batch_shape
+    per = -(-size // n)
+    n = -(-size // per)  # no shard of padding only
+    padded = jax.tree.map(lambda x: np.concatenate([np.asarray(x), np.repeat(np.asarray(x)[-1:], per * n - size, axis=0)]), batch)
+    return [jax.tree.map(lambda x, i=i: x[i * per : (i + 1) * per], padded) for i in range(n)]
+
+
+def integrate_batch(
+    batch: Params,
+    schedule: dict,
+    config: SweepConfig,
+    *,
+    n_max: int | None = None,
+    threads: int | None = None,
+    layout: str | None = None,
+    min_members_per_thread: int = MIN_MEMBERS_PER_THREAD,
+) -> dict:
+    """The compiled batched sweep: NumPy outputs of shape ``(members, 2, speeds)``.
+
+    Inputs must already be validated. ``schedule`` comes from
+    :func:`~dualrotor_jax._engine.schedule.make_schedule` (a study computes it once for
+    all its chunks, so that every chunk integrates with the same steps); ``n_max``
+    (default: the batch's largest Nb) is the roller padding.
+
+    ``threads`` (default :func:`default_threads`, i.e. 1): a members-last batch is
+    split into equal shards (at least ``min_members_per_thread`` members each, at most
+    :data:`MAX_MEMBERS_PER_SHARD`, or :data:`THREADED_SHARD` with more than one
+    thread), integrated concurrently by that many threads with one compiled program.
+    Members are independent, so the split changes no result (bitwise; tested).
+
+    ``layout`` (``"vmap"`` or ``"members-last"``; default: ``"vmap"`` below
+    :data:`MEMBERS_LAST_FROM` members) and ``min_members_per_thread`` are private
+    seams for the tests, which check that neither changes a result.
+    """
+    global EXECUTION_COUNT
+    EXECUTION_COUNT += 1
+    n_max = int(np.max(batch.bearing.Nb)) if n_max is None else int(n_max)
+    threads = default_threads() if threads is None else int(threads)
+    if threads < 1:
+        raise ValueError(f"threads: expected an integer >= 1, got {threads!r}.")
+    sched = (
+        np.asarray(schedule["speeds"], np.float64),
+        schedule["n_settle"].astype(np.float64),
+        np.asarray(schedule["dt_settle"], np.float64),
+        schedule["n_record"].astype(np.float64),
+        np.asarray(schedule["dt_record"], np.float64),
+    )
+    (size,) = batch.batch_shape
+    # The layout follows the batch, never the thread count, so that results do
+    # not depend on the threads (the two layouts agree to rounding, not bitwise).
+    if layout is None:
+        layout = "vmap" if size < MEMBERS_LAST_FROM else "members-last"
+    if layout not in ("vmap", "members-last"):
+        raise ValueError(f"layout: {layout!r} is not 'vmap' or 'members-last'.")
+    largest = MAX_MEMBERS_PER_SHARD if threads == 1 else min(MAX_MEMBERS_PER_SHARD, THREADED_SHARD)
+    n = 1 if layout == "vmap" else max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // largest))
+    shards = _shards(batch, n)
+    compiled = _compiled_sweep(shards[0], sched, n_max, float(config.amplitude_bound), layout)
+    if len(shards) == 1 or threads == 1:
+        outs = [compiled(shard, sched) for shard in shards]
+    else:  # the executions run concurrently: XLA releases the GIL
+        x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
+
+        def run(shard):
+            with jax.enable_x64(x64):
+                return jax.block_until_ready(compiled(shard, sched))
+
+        with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
+            outs = list(pool.map(run, shards))
+    return {
+        name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
+        for k, name in enumerate(SPEED_OUTPUTS)
+    }

@@ -1,0 +1,78 @@
+"""Checks and the step schedule of a batch, before anything is compiled.
+
+A batch shares its speed grid and its step (MODEL.md section 3), so the schedule is
+computed once, in NumPy, from the validated speeds and the whole batch's parameters;
+:func:`check_physics` refuses points the model cannot integrate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._params.groups import Params
+from .._physics.trig import MAX_ARGUMENT
+from .config import SweepConfig, step_schedule
+
+__all__ = ["check_speeds", "check_physics", "make_schedule"]
+
+
+def check_speeds(speeds) -> np.ndarray:
+    """Validate an LP speed grid (rad/s): 1-D, finite, positive, strictly increasing."""
+    a = np.asarray(speeds, dtype=np.float64) if not isinstance(speeds, np.ndarray) else speeds
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError(f"speeds: expected a non-empty 1-D array of LP speeds (rad/s), got shape {a.shape}.")
+    a = a.astype(np.float64)
+    if not np.all(np.isfinite(a)):
+        raise ValueError("speeds: every LP speed must be finite (rad/s).")
+    if np.any(a <= 0):
+        raise ValueError(f"speeds: LP speeds must be > 0 rad/s; got {a[a <= 0][0]!r}.")
+    if np.any(np.diff(a) <= 0):
+        i = int(np.argmax(np.diff(a) <= 0))
+        raise ValueError(
+            f"speeds: must be strictly increasing (the run-up order); speeds[{i}] = "
+            f"{a[i]!r} is followed by {a[i + 1]!r}."
+        )
+    return a
+
+
+def check_physics(batch: Params) -> None:
+    """Refuse parameter points the model cannot integrate, before compiling."""
+    Kb = np.asarray(batch.bearing.Kb)
+    g = np.asarray(batch.rotor.g)
+    bad = (Kb == 0) & (g > 0)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise ValueError(
+            f"member {i}: Kb = 0 with gravity on (g = {g[i]} m/s^2): the HP rotor, held "
+            "by k3 at one point, has no tilt stiffness without the bearing and so no "
+            "equilibrium under gravity. Set g = 0 for the linear (decoupled) check."
+        )
+
+
+def make_schedule(batch: Params, speeds: np.ndarray, config: SweepConfig) -> dict:
+    """The per-speed windows and step common to every member of ``batch``."""
+    n_settle, dt_settle, n_record, dt_record = step_schedule(
+        config, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
+    )
+    _check_phase_range(batch, speeds, n_settle * dt_settle, 0.5 * n_record * dt_record)
+    return {
+        "speeds": speeds,
+        "n_settle": n_settle,
+        "dt_settle": dt_settle,
+        "n_record": n_record,
+        "dt_record": dt_record,
+    }
+
+
+def _check_phase_range(batch: Params, speeds, settle_s, half_record_s) -> None:
+    """The phases within a window reach ``2 pi + omega T``; refuse a schedule beyond
+    the range where :func:`~dualrotor_jax._trig.sincos` is accurate."""
+    lam = np.abs(np.atleast_1d(batch.operating.lam))
+    fastest = np.asarray(speeds) * max(1.0, float(lam.max()))  # |omega_c| lies between omega1 and omega2
+    reach = float(np.max(2 * np.pi + fastest * np.maximum(settle_s, half_record_s)))
+    if reach > MAX_ARGUMENT:
+        raise ValueError(
+            f"windows too long for the speeds: phases reach {reach:.3g} rad within one window, "
+            f"beyond {MAX_ARGUMENT:.3g} rad where the phase sine/cosine stays accurate; "
+            "shorten settle_time or record_revolutions."
+        )

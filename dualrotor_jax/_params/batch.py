@@ -1,0 +1,61 @@
+"""Batches of parameter sets: a leading member axis on every leaf.
+
+A batch is one :class:`~dualrotor_jax._params.groups.Params` whose leaves have shape
+``(n_members,)``; it is what the engine integrates as one ODE.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import jax
+import numpy as np
+
+from .groups import Params
+
+__all__ = ["stack_params", "unstack_params", "as_batch", "take_members"]
+
+
+def as_batch(params) -> tuple[Params, bool]:
+    """``(batch, batched)``: a batch with leading member axis, and whether the
+    caller passed one (a batched :class:`Params` or a list) or a single set."""
+    if isinstance(params, Params):
+        shape = params.batch_shape
+        if shape == ():
+            return jax.tree.map(lambda x: np.asarray(x)[None], params), False
+        if len(shape) != 1:
+            raise ValueError(f"params: a batch must have one member axis, got leaf shape {shape}.")
+        return params, True
+    if isinstance(params, Sequence) and not isinstance(params, str):
+        return stack_params(params), True
+    raise TypeError(f"params: expected Params or a list of Params, got {type(params).__name__}.")
+
+
+def stack_params(members) -> Params:
+    """Stack a sequence of single parameter sets into one batch (leading axis)."""
+    members = list(members)
+    if not members:
+        raise ValueError("stack_params: empty list of parameter sets.")
+    for i, m in enumerate(members):
+        if not isinstance(m, Params):
+            raise TypeError(f"stack_params: member {i} is {type(m).__name__}, not Params.")
+        if m.batch_shape != ():
+            raise ValueError(f"stack_params: member {i} is already a batch.")
+    statics = {m.operating.allow_any_lam for m in members}
+    if len(statics) > 1:
+        members = [m.replace(allow_any_lam=True) for m in members]
+    return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *members)
+
+
+def unstack_params(batch: Params) -> list[Params]:
+    """The members of a batch as single parameter sets."""
+    (n,) = batch.batch_shape
+    return [jax.tree.map(lambda x, i=i: np.asarray(x)[i], batch) for i in range(n)]
+
+
+def take_members(batch: Params, index) -> Params:
+    """The members ``index`` (an int: one set; a list: a smaller batch) of a batch."""
+    if isinstance(index, (int, np.integer)):
+        return jax.tree.map(lambda x: np.asarray(x)[int(index)], batch)
+    index = np.asarray([int(i) for i in index])
+    return jax.tree.map(lambda x: np.asarray(x)[index], batch)

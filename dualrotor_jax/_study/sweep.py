@@ -1,0 +1,64 @@
+"""``sweep``: the run-up / run-down of one parameter set or a batch, in one call.
+
+Validation happens here, before anything is compiled; the batch is integrated by
+:func:`~dualrotor_jax._engine.batched.integrate_batch`, the dataset assembled by
+:func:`~dualrotor_jax._results.dataset.sweep_dataset` and the thermal network
+evaluated on it by :mod:`dualrotor_jax._thermal`.
+"""
+
+from __future__ import annotations
+
+from .._engine.batched import integrate_batch
+from .._engine.config import SweepConfig
+from .._engine.schedule import check_physics, check_speeds, make_schedule
+from .._engine.x64 import float64
+from .._params.batch import as_batch, take_members
+from .._results.dataset import sweep_dataset
+from .._thermal.response import thermal_response
+
+__all__ = ["sweep"]
+
+
+@float64
+def sweep(params, speeds, *, config: SweepConfig | None = None, thermal: bool = True, threads: int | None = None):
+    """Run-up over ``speeds``, then run-down from the run-up's end state.
+
+    Parameters
+    ----------
+    params : Params or list of Params
+        One parameter set, a batch (leaves with a leading member axis, see
+        :func:`stack_params`) or a list of sets; a batch adds a ``member`` dim.
+    speeds : array-like (rad/s)
+        LP speeds omega_1, strictly increasing. The run-down visits them in reverse.
+    config : SweepConfig, optional
+        Step rule and windows; defaults justified in ``docs/convergence.md``.
+    thermal : bool
+        Also evaluate the friction heat and the bearing temperatures (Eqs. 4-15).
+    threads : int, optional
+        CPU threads a batch of 32 or more members is split over (default:
+        ``$DUALROTOR_THREADS``, else 1; 2 on a 2-core CPU measured 1.75x). Results do
+        not depend on it.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``direction`` (``"up"``, ``"down"``) and ``speed`` (plus ``member`` for
+        a batch); variables ``amplitude_lp``, ``amplitude_hp`` (m), ``dynamic_load``
+        (N, Eq. 3), ``mean_force_x``, ``mean_force_y`` (N), ``stressed_rollers``
+        (-), ``status`` (bit field, 0 = ok) and ``steps_per_speed``; with
+        ``thermal``, the heats, temperatures and resistances of Eqs. 4-15. The
+        attrs record every parameter with its source, the solver settings and the
+        package version.
+    """
+    config = SweepConfig() if config is None else config
+    if not isinstance(config, SweepConfig):
+        raise TypeError(f"config: expected SweepConfig, got {type(config).__name__}.")
+    speeds = check_speeds(speeds)
+    batch, batched = as_batch(params)
+    check_physics(batch)
+    schedule = make_schedule(batch, speeds, config)
+    out = integrate_batch(batch, schedule, config, threads=threads)
+    ds = sweep_dataset(out, schedule, batch, config, batched=batched)
+    if thermal:
+        ds = thermal_response(ds, batch.thermal if batched else take_members(batch, 0).thermal)
+    return ds
