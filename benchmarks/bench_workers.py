@@ -35,9 +35,7 @@ def main() -> None:
     speeds = study.speeds
     if args.speed_step:
         speeds = np.arange(speeds[0], speeds[-1] + args.speed_step / 2, args.speed_step)
-    from dualrotor_jax._study.run import build_axes
-
-    axes = build_axes(study.grid)
+    axes = study.axes
     n_members = 1 + sum(len(a.values) - 1 for a in axes if not a.thermal_only)
     chunk = math.ceil(n_members / 2)
     results = {}
@@ -46,8 +44,7 @@ def main() -> None:
         ex = resolve_executor(workers=workers)
         try:
             t0 = time.perf_counter()
-            res = dj.run_study(study.grid, speeds, params=study.base_params, mode=study.mode, config=study.config,
-                               chunk_size=chunk, executor=ex, progress=False)
+            res = dj.run_study(study.replace(speeds=speeds, chunk_size=chunk), executor=ex, progress=False)
             results[label] = time.perf_counter() - t0
         finally:
             ex.close()

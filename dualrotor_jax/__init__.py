@@ -39,6 +39,8 @@ from ._results.files import save as save
 from ._analysis.jumps import find_jumps as find_jumps
 from ._analysis.jumps import jump_table as jump_table
 from ._study.run import run_study as run_study
+from ._study.definition import StudyDefinition as StudyDefinition
+from ._study.definition import define_study as define_study
 from ._study.study_file import read_study as read_study
 from ._thermal.response import ThermalFlag as ThermalFlag
 from ._thermal.response import thermal_response as thermal_response

@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
 from .continuation import SPEED_OUTPUTS, member_sweep
@@ -117,8 +118,8 @@ def _shards(batch: Params, n: int) -> list[Params]:
     (size,) = batch.batch_shape
     per = -(-size // n)
     n = -(-size // per)  # no shard of padding only
-    padded = jax.tree.map(lambda x: np.concatenate([np.asarray(x), np.repeat(np.asarray(x)[-1:], per * n - size, axis=0)]), batch)
-    return [jax.tree.map(lambda x, i=i: x[i * per : (i + 1) * per], padded) for i in range(n)]
+    padded = pad_batch(batch, per * n)
+    return [jax.tree.map(lambda x, i=i: np.asarray(x)[i * per : (i + 1) * per], padded) for i in range(n)]
 
 
 def integrate_batch(

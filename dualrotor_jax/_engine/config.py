@@ -73,6 +73,22 @@ class SweepConfig(eqx.Module):
             "amplitude_bound_m": self.amplitude_bound,
         }
 
+    @classmethod
+    def from_dict(cls, record: dict) -> SweepConfig:
+        """The configuration a :meth:`to_dict` record describes (a result's
+        ``attrs["solver"]`` or a study record's ``"solver"``)."""
+        return cls(**{name: record[key] for name, key in _RECORD_KEYS.items() if key in record})
+
+
+#: Field of :class:`SweepConfig` -> key of its :meth:`~SweepConfig.to_dict` record.
+_RECORD_KEYS = {
+    "steps_per_period": "steps_per_period",
+    "max_dt": "max_dt_s",
+    "settle_time": "settle_time_s",
+    "record_revolutions": "record_revolutions",
+    "amplitude_bound": "amplitude_bound_m",
+}
+
 
 def _finite(x) -> bool:
     try:

@@ -13,7 +13,7 @@ import numpy as np
 
 from .groups import Params
 
-__all__ = ["stack_params", "unstack_params", "as_batch", "take_members"]
+__all__ = ["stack_params", "unstack_params", "as_batch", "take_members", "pad_batch"]
 
 
 def as_batch(params) -> tuple[Params, bool]:
@@ -59,3 +59,12 @@ def take_members(batch: Params, index) -> Params:
         return jax.tree.map(lambda x: np.asarray(x)[int(index)], batch)
     index = np.asarray([int(i) for i in index])
     return jax.tree.map(lambda x: np.asarray(x)[index], batch)
+
+
+def pad_batch(batch: Params, size: int) -> Params:
+    """``batch`` padded to ``size`` members with copies of its last member (a chunk
+    or shard of a fixed compiled shape; the copies' results are dropped)."""
+    (n,) = batch.batch_shape
+    if n >= size:
+        return batch
+    return jax.tree.map(lambda x: np.concatenate([np.asarray(x), np.repeat(np.asarray(x)[-1:], size - n, axis=0)]), batch)

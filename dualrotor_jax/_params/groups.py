@@ -40,6 +40,7 @@ __all__ = [
     "default_params",
     "resolve_name",
     "parameter_table",
+    "overrides_of",
 ]
 
 
@@ -219,6 +220,8 @@ class Params(eqx.Module):
         per_group: dict[str, dict[str, Any]] = {g: {} for g in _GROUPS}
         for key, value in overrides.items():
             if key == "allow_any_lam":
+                if not isinstance(value, (bool, np.bool_)):  # "false" is a string, not False
+                    raise ValueError(f"allow_any_lam = {value!r}: expected true or false (a boolean).")
                 per_group["operating"]["allow_any_lam"] = bool(value)
                 continue
             meta = resolve_name(key)
@@ -335,3 +338,31 @@ def default_params(**overrides) -> Params:
     (1.1, 5e-06)
     """
     return Params().replace(**overrides) if overrides else Params()
+
+
+def overrides_of(params: Params, names=None) -> dict:
+    """The overrides, in SI units, that rebuild ``params`` from the defaults:
+    ``default_params(**overrides_of(p)) == p`` for a single set ``p``.
+
+    ``names`` (field names or paper symbols) records exactly those parameters, in that
+    order, under their field names; by default every parameter whose value differs
+    from its default, in group order. ``allow_any_lam`` is recorded when it is on or
+    named. Counts (``Nb``) are ints, everything else floats.
+    """
+    if params.batch_shape != ():
+        raise ValueError("overrides_of: expected one parameter set, not a batch.")
+    defaults = Params()
+    if names is None:
+        chosen = [m.name for m in parameter_table() if np.any(np.asarray(params.get(m.name)) != np.asarray(defaults.get(m.name)))]
+        allow = params.operating.allow_any_lam
+    else:
+        names = list(names)
+        chosen = [resolve_name(n).name for n in names if n != "allow_any_lam"]
+        allow = "allow_any_lam" in names or params.operating.allow_any_lam
+    out: dict = {}
+    for name in chosen:
+        value = np.asarray(params.get(name))
+        out[name] = int(value) if value.dtype.kind in "iu" else float(value)
+    if allow:
+        out["allow_any_lam"] = bool(params.operating.allow_any_lam)
+    return out

@@ -43,21 +43,28 @@ _COORDS = {
 }
 
 
+def parameter_record(params: Params) -> str:
+    """The ``parameters`` attr of a result: every parameter with its value, unit,
+    symbol, source and description (JSON); a batch's value is a list over members,
+    or one value where all members agree."""
+    pdict = params.to_dict()
+    for entry in pdict.values():
+        v = entry["value"]
+        if isinstance(v, list) and v and all(x == v[0] for x in v):
+            entry["value"] = v[0]
+    return json.dumps(pdict)
+
+
 def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
     """attrs recording every parameter with its source, the solver settings and the
     versions of the package and of JAX/diffrax."""
     import diffrax
     import jax
 
-    pdict = params.to_dict()
-    for entry in pdict.values():  # a batch whose members agree on a value stores it once
-        v = entry["value"]
-        if isinstance(v, list) and v and all(x == v[0] for x in v):
-            entry["value"] = v[0]
-    calibrated = sorted(k for k, e in pdict.items() if str(e["source"]).startswith("calibrated"))
+    calibrated = sorted(k for k, e in params.to_dict().items() if str(e["source"]).startswith("calibrated"))
     return {
         "title": "dualrotor-jax run-up / run-down sweep",
-        "parameters": json.dumps(pdict),
+        "parameters": parameter_record(params),
         "calibrated_parameters": ", ".join(calibrated),
         "calibration_note": (
             "The rotor parameters of Eq. (1) are calibrated so that the model shows the "
@@ -141,17 +148,9 @@ def params_from_dataset(ds: xr.Dataset) -> Params:
     )
 
 
-def select_members(ds: xr.Dataset, index) -> xr.Dataset:
-    """``ds.isel(member=index)`` that keeps the ``parameters`` attr true: per-member
-    values (lists) are cut to the selected members, so that
-    :func:`params_from_dataset` rebuilds exactly their parameters."""
-    index = [int(i) for i in np.atleast_1d(index)]
-    out = ds.isel(member=index)
-    pdict = json.loads(ds.attrs["parameters"])
-    for entry in pdict.values():
-        v = entry["value"]
-        if isinstance(v, list):
-            sub = [v[i] for i in index]
-            entry["value"] = sub[0] if all(x == sub[0] for x in sub) else sub
-    out.attrs = {**ds.attrs, "parameters": json.dumps(pdict)}  # never the caller's dict
+def select_members(ds: xr.Dataset, index, params: Params) -> xr.Dataset:
+    """``ds.isel(member=index)`` with its ``parameters`` attr rewritten for the
+    selected members, whose parameters (a batch) are ``params``."""
+    out = ds.isel(member=[int(i) for i in np.atleast_1d(index)])
+    out.attrs = {**ds.attrs, "parameters": parameter_record(params)}  # never the caller's dict
     return out

@@ -28,18 +28,19 @@ from __future__ import annotations
 import difflib
 import pathlib
 import tomllib
-from dataclasses import dataclass
 
 import numpy as np
 
 from .._engine.config import SweepConfig
-from .._params.spec import default_speeds
-from .._params.groups import Params, default_params
-from .run import MODES, build_axes, run_study
 from .._engine.schedule import check_speeds
+from .._params.groups import default_params
+from .._params.spec import default_speeds
 from .._params.units import to_unit
+from .._thermal.response import check_thermal_method
+from .axes import MODES, build_axes
+from .definition import GridPointError, StudyDefinition, define_study
 
-__all__ = ["StudyDefinition", "StudyFileError", "read_study", "default_study"]
+__all__ = ["StudyDefinition", "StudyFileError", "read_study", "parse_study", "default_study"]
 
 _SECTIONS = {
     "study": {"name", "mode", "description", "chunk_size", "thermal_method"},
@@ -60,67 +61,6 @@ class StudyFileError(ValueError):
 def _suggest(word, choices) -> str:
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.5)
     return f" Did you mean {close[0]!r}?" if close else ""
-
-
-@dataclass(frozen=True)
-class StudyDefinition:
-    """A validated study: run it with :meth:`run`."""
-
-    name: str
-    mode: str
-    grid: dict
-    speeds: np.ndarray
-    params: dict
-    solver: dict
-    chunk_size: int = 64
-    thermal_method: str = "direct"
-    description: str = ""
-    plot_vars: tuple = ()
-    source: str = ""  # the file it came from, if any
-
-    @property
-    def config(self) -> SweepConfig:
-        return SweepConfig(**self.solver)
-
-    @property
-    def base_params(self) -> Params:
-        return default_params(**self.params)
-
-    def to_dict(self) -> dict:
-        """The definition in SI units: what a result file records to be re-run."""
-        return {
-            "name": self.name,
-            "mode": self.mode,
-            "description": self.description,
-            "grid": self.grid,
-            "speeds_rad_s": self.speeds.tolist(),
-            "params": self.params,
-            "solver": self.solver,
-            "chunk_size": self.chunk_size,
-            "thermal_method": self.thermal_method,
-            "plot_vars": list(self.plot_vars),
-        }
-
-    def run(self, *, progress: bool | None = None, output=None, resume: bool = False, overwrite: bool = False, executor=None, threads: int | None = None):
-        """Run the study; with ``output``, checkpointed there and saved there."""
-        result = run_study(
-            self.grid,
-            self.speeds,
-            params=self.base_params,
-            mode=self.mode,
-            config=self.config,
-            chunk_size=self.chunk_size,
-            progress=progress,
-            thermal_method=self.thermal_method,
-            name=self.name,
-            description=self.description,
-            output=output,
-            resume=resume,
-            overwrite=overwrite,
-            executor=executor,
-            threads=threads,
-        )
-        return result
 
 
 def _err(path, where, msg) -> StudyFileError:
@@ -172,8 +112,7 @@ def _parse_solver(path, sec: dict) -> dict:
     return out
 
 
-def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
-    """Validate a parsed TOML mapping into a :class:`StudyDefinition`."""
+def _check_sections(path, raw: dict) -> None:
     for sec, value in raw.items():
         if sec not in _SECTIONS:
             raise _err(path, f"[{sec}]", f"unknown section.{_suggest(sec, _SECTIONS)}")
@@ -184,7 +123,10 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
             for key in value:
                 if key not in allowed:
                     raise _err(path, f"[{sec}] {key}", f"unknown key.{_suggest(key, allowed)}")
-    study = raw.get("study", {})
+
+
+def _parse_options(path, study: dict) -> dict:
+    """The [study] table: name, mode, description, chunk_size, thermal_method."""
     name = study.get("name", pathlib.Path(path).stem)
     if not isinstance(name, str) or not name:
         raise _err(path, "[study] name", "expected a non-empty string.")
@@ -194,61 +136,43 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
     chunk = study.get("chunk_size", 64)
     if not isinstance(chunk, int) or isinstance(chunk, bool) or chunk < 1:
         raise _err(path, "[study] chunk_size", f"expected an integer >= 1, got {chunk!r}.")
-    method = study.get("thermal_method", "direct")
-    if method not in ("direct", "gauss-seidel"):
-        raise _err(path, "[study] thermal_method", f"{method!r} is not 'direct' or 'gauss-seidel'.")
-
-    grid_raw = raw.get("grid", {})
     try:
-        axes = build_axes(grid_raw)
+        method = check_thermal_method(study.get("thermal_method", "direct"))
     except ValueError as exc:
-        raise _err(path, "[grid]", str(exc)) from None
-    grid = {a.name: list(a.values) for a in axes}
+        raise _err(path, "[study] thermal_method", str(exc)) from None
+    description = study.get("description", "")
+    if not isinstance(description, str):
+        raise _err(path, "[study] description", f"expected a string, got {description!r}.")
+    return {"name": name, "mode": mode, "chunk_size": chunk, "thermal_method": method, "description": description}
 
-    params = dict(raw.get("params", {}))
+
+def _parse_section(path, where: str, parse, *args):
     try:
-        base = default_params(**params)
+        return parse(*args)
     except ValueError as exc:
-        raise _err(path, "[params]", str(exc)) from None
-    params_si = {}
-    for key, value in params.items():
-        from .._params.groups import resolve_name
+        raise _err(path, where, str(exc)) from None
 
-        meta = resolve_name(key) if key != "allow_any_lam" else None
-        if meta is None:
-            params_si[key] = bool(value)
-        else:
-            v = np.asarray(base.get(meta.name))
-            params_si[meta.name] = int(v) if meta.name == "Nb" else float(v)
-    # every grid value must also be a valid parameter value about this base
-    for a in axes:
-        for v in a.values:
-            try:
-                base.replace(**{a.name: v})
-            except ValueError as exc:
-                raise _err(path, f"[grid] {a.name}", str(exc)) from None
 
-    if "speeds" in raw:
-        speeds = _parse_speeds(path, raw["speeds"])
-    else:
-        speeds = default_speeds()
-    solver = _parse_solver(path, raw.get("solver", {}))
+def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
+    """Validate a parsed TOML mapping into a :class:`StudyDefinition`; every problem
+    is one :class:`StudyFileError` naming the file, the section and the key."""
+    _check_sections(path, raw)
+    options = _parse_options(path, raw.get("study", {}))
+    _parse_section(path, "[grid]", build_axes, raw.get("grid", {}))
+    overrides = dict(raw.get("params", {}))
+    _parse_section(path, "[params]", lambda: default_params(**overrides))
+    speeds = _parse_speeds(path, raw["speeds"]) if "speeds" in raw else default_speeds()
+    config = SweepConfig(**_parse_solver(path, raw.get("solver", {})))
     plot_vars = raw.get("plot", {}).get("vars", [])
     if not isinstance(plot_vars, list) or not all(isinstance(v, str) for v in plot_vars):
         raise _err(path, "[plot] vars", "expected a list of variable names.")
-    return StudyDefinition(
-        name=name,
-        mode=mode,
-        grid=grid,
-        speeds=speeds,
-        params=params_si,
-        solver=solver,
-        chunk_size=chunk,
-        thermal_method=method,
-        description=str(study.get("description", "")),
-        plot_vars=tuple(plot_vars),
-        source=str(path),
-    )
+    try:  # every grid value must also be a valid parameter value about this base
+        return define_study(
+            raw.get("grid", {}), speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars),
+            source=str(path), **options,
+        )
+    except GridPointError as exc:
+        raise _err(path, f"[grid] {exc.key}", str(exc)) from None
 
 
 def read_study(path) -> StudyDefinition:

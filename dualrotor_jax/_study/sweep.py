@@ -14,7 +14,7 @@ from .._engine.schedule import check_physics, check_speeds, make_schedule
 from .._engine.x64 import float64
 from .._params.batch import as_batch, take_members
 from .._results.dataset import sweep_dataset
-from .._thermal.response import thermal_response
+from .._thermal.response import thermal_dataset
 
 __all__ = ["sweep"]
 
@@ -60,5 +60,6 @@ def sweep(params, speeds, *, config: SweepConfig | None = None, thermal: bool = 
     out = integrate_batch(batch, schedule, config, threads=threads)
     ds = sweep_dataset(out, schedule, batch, config, batched=batched)
     if thermal:
-        ds = thermal_response(ds, batch.thermal if batched else take_members(batch, 0).thermal)
+        params = batch if batched else take_members(batch, 0)
+        ds = thermal_dataset(ds, params, params.thermal)
     return ds

@@ -29,11 +29,11 @@ from .network import GS_MAX_ITERATIONS, GS_TOLERANCE, NODES, network_system, sol
 from .._params.spec import group_meta
 from .._params.groups import Params, ThermalParams, resolve_name
 from .resistances import ThermalOptions, thermal_resistances
-from .._results.dataset import params_from_dataset
+from .._results.dataset import parameter_record, params_from_dataset
 from .._engine.status import Status
 from .._engine.x64 import float64
 
-__all__ = ["ThermalFlag", "THERMAL_VARIABLES", "thermal_response", "thermal_flag_table"]
+__all__ = ["ThermalFlag", "THERMAL_VARIABLES", "thermal_response", "thermal_dataset", "thermal_flag_table", "check_thermal_method"]
 
 
 class ThermalFlag(enum.IntFlag):
@@ -93,7 +93,16 @@ _FLAG_OF = {
     "seat_lp": ThermalFlag.SEAT_LP,
     "seat_hp": ThermalFlag.SEAT_HP,
 }
-_METHODS = {"direct": "direct", "gauss-seidel": "gauss-seidel", "gauss_seidel": "gauss-seidel"}
+#: Solvers of the network's Eq. (8), by the names a user may give.
+THERMAL_METHODS = {"direct": "direct", "gauss-seidel": "gauss-seidel", "gauss_seidel": "gauss-seidel"}
+
+
+def check_thermal_method(method) -> str:
+    """The solver's canonical name (``"direct"`` or ``"gauss-seidel"``), or a
+    ``ValueError`` naming the value; the one check of this option."""
+    if not isinstance(method, str) or method not in THERMAL_METHODS:
+        raise ValueError(f"thermal_method: {method!r} is not 'direct' or 'gauss-seidel'.")
+    return THERMAL_METHODS[method]
 
 
 def thermal_flag_table(options: ThermalOptions | None = None) -> str:
@@ -187,14 +196,15 @@ def _along_member(value, like: xr.DataArray):
     return da.broadcast_like(like).transpose(*like.dims).values
 
 
-def _check_dataset(ds: xr.Dataset) -> None:
+def _check_dataset(ds: xr.Dataset, *, needs_record: bool) -> None:
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"ds: expected an xarray.Dataset from dualrotor_jax.sweep, got {type(ds).__name__}.")
     missing = [v for v in ("dynamic_load", "stressed_rollers") if v not in ds]
-    if missing or "speed" not in ds.coords or "parameters" not in ds.attrs:
+    if missing or "speed" not in ds.coords or (needs_record and "parameters" not in ds.attrs):
         raise ValueError(
             "ds: expected a sweep dataset with variables 'dynamic_load' and "
-            "'stressed_rollers', coordinate 'speed' and attrs['parameters']"
+            "'stressed_rollers', coordinate 'speed'"
+            + (" and attrs['parameters'] (or pass params=)" if needs_record else "")
             + (f"; missing {missing}" if missing else "")
             + "."
         )
@@ -202,28 +212,81 @@ def _check_dataset(ds: xr.Dataset) -> None:
         raise ValueError("ds: 'stressed_rollers' and 'dynamic_load' must share their dims.")
 
 
-def _record_thermal(out: xr.Dataset, tp: ThermalParams) -> xr.Dataset:
-    """Write the thermal parameters used into attrs['parameters'] (same format as a
-    sweep's) and, where they differ between members, as member coordinates."""
-    pdict = json.loads(out.attrs["parameters"])
+def _record_thermal(out: xr.Dataset, params: Params, tp: ThermalParams) -> xr.Dataset:
+    """Record the parameters used (the dynamics' with these thermal ones) in
+    attrs['parameters'] and, where a thermal value differs between members, as a
+    member coordinate."""
     for name, meta in group_meta(ThermalParams).items():
         value = np.asarray(getattr(tp, name))
-        varies = value.ndim > 0 and bool(np.any(value != value.ravel()[0]))
-        entry = pdict.setdefault(name, {})
-        entry.update(
-            value=value.tolist() if varies else value.ravel()[0].item(),
-            unit=meta.unit,
-            symbol=meta.symbol,
-            source=meta.source,
-            description=meta.description,
-            group="thermal",
-        )
-        if varies:
+        if value.ndim > 0 and bool(np.any(value != value.ravel()[0])):
             out.coords[name] = ("member", value)
             out[name].attrs.update(units=meta.unit, long_name=meta.description, source=meta.source)
         elif name in out.coords:
             out = out.drop_vars(name)
-    out.attrs["parameters"] = json.dumps(pdict)
+    out.attrs["parameters"] = parameter_record(dataclasses.replace(params, thermal=tp))
+    return out
+
+
+def _solver_record(method: str, tolerance: float, max_iterations: int, options: ThermalOptions) -> dict:
+    return {
+        "thermal_solver": json.dumps(
+            {"method": method, "tolerance": float(tolerance), "max_iterations": int(max_iterations)}
+            if method == "gauss-seidel"
+            else {"method": method}
+        ),
+        "thermal_options": json.dumps({f.name: _jsonable(getattr(options, f.name)) for f in dataclasses.fields(options)}),
+    }
+
+
+def thermal_dataset(
+    ds: xr.Dataset,
+    params: Params,
+    thermal: ThermalParams,
+    *,
+    method: str = "direct",
+    max_iterations: int = GS_MAX_ITERATIONS,
+    tolerance: float = GS_TOLERANCE,
+    options: ThermalOptions | None = None,
+) -> xr.Dataset:
+    """The thermal evaluation of a sweep's dataset, from parameter objects.
+
+    ``params`` are the parameters the dynamics of ``ds`` were integrated with (one
+    set, or a batch along ``ds``'s ``member`` dim), ``thermal`` the thermal set to
+    evaluate (single or batched along ``member``). Inputs must already be validated
+    (:func:`thermal_response` is the checked public form). Returns a new dataset.
+    """
+    options = ThermalOptions() if options is None else options
+    like = ds["dynamic_load"]
+    dims = like.dims
+    align = functools.partial(_along_member, like=like)
+    values, bits, converged = _thermal_core(
+        like.values.astype(np.float64),
+        ds["stressed_rollers"].transpose(*dims).values.astype(np.float64),
+        ds["speed"].broadcast_like(like).transpose(*dims).values.astype(np.float64),
+        align(params.operating.lam),
+        jax.tree.map(align, params.bearing),
+        jax.tree.map(align, thermal),
+        method=method, tolerance=float(tolerance), max_iterations=int(max_iterations), options=options,
+    )
+    out = ds.copy(deep=False)
+    out.attrs = dict(ds.attrs)
+    for name, value in values.items():
+        units, long_name = THERMAL_VARIABLES[name]
+        out[name] = (dims, np.asarray(value, dtype=np.float64), {"units": units, "long_name": long_name})
+    units, long_name = THERMAL_VARIABLES["thermal_flags"]
+    out["thermal_flags"] = (
+        dims,
+        np.asarray(bits, dtype=np.int32),
+        {"units": units, "long_name": long_name, "flag_meanings": thermal_flag_table(options)},
+    )
+    not_converged = np.where(np.asarray(converged), 0, int(Status.THERMAL_NOT_CONVERGED)).astype(np.int32)
+    if "status" in ds:
+        status = ds["status"].transpose(*dims).values.astype(np.int32) | not_converged
+        out["status"] = (dims, status, dict(ds["status"].attrs))
+    else:
+        out["status"] = (dims, not_converged, {"units": "-", "long_name": "status bit field (0 = ok)"})
+    out = _record_thermal(out, params, thermal)
+    out.attrs.update(_solver_record(method, tolerance, max_iterations, options))
     return out
 
 
@@ -232,6 +295,7 @@ def thermal_response(
     ds: xr.Dataset,
     thermal_params: ThermalParams | None = None,
     *,
+    params: Params | None = None,
     method: str = "direct",
     max_iterations: int = GS_MAX_ITERATIONS,
     tolerance: float = GS_TOLERANCE,
@@ -243,13 +307,17 @@ def thermal_response(
     Parameters
     ----------
     ds : xarray.Dataset
-        A sweep (``dualrotor_jax.sweep(..., thermal=False)``): ``dynamic_load`` (N)
-        and ``stressed_rollers`` (-) over ``(direction, speed)`` or
-        ``(member, direction, speed)``, coordinate ``speed`` = omega_1 (rad/s) and
-        ``attrs["parameters"]``. Not modified.
+        A sweep (``dualrotor_jax.sweep(..., thermal=False)``), fresh or loaded from a
+        file: ``dynamic_load`` (N) and ``stressed_rollers`` (-) over
+        ``(direction, speed)`` or ``(member, direction, speed)`` and coordinate
+        ``speed`` = omega_1 (rad/s). Not modified.
     thermal_params : ThermalParams, optional
         Thermal parameters (Eqs. 4-15); default the dataset's own. Leaves may be
         batched along ``member`` (shape ``(n_members,)``).
+    params : Params, optional
+        The parameters the sweep was integrated with (single, or a batch along
+        ``member``); default: read from the dataset's ``attrs["parameters"]``, the
+        record a saved result carries.
     method : {"direct", "gauss-seidel"}
         Solver of Eq. (8): LU (default) or the paper's Gauss-Seidel iteration.
     max_iterations : int
@@ -275,64 +343,22 @@ def thermal_response(
         parameters used; ``attrs["thermal_solver"]`` and ``attrs["thermal_options"]``
         the solver and the modelling choices (JSON).
     """
-    _check_dataset(ds)
-    if method not in _METHODS:
-        raise ValueError(f"method: expected 'direct' or 'gauss-seidel', got {method!r}.")
-    method = _METHODS[method]
-    if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
+    _check_dataset(ds, needs_record=params is None)
+    method = check_thermal_method(method)
+    if not isinstance(max_iterations, (int, np.integer)) or isinstance(max_iterations, bool) or max_iterations < 1:
         raise ValueError(f"max_iterations: expected a positive int, got {max_iterations!r}.")
-    if not (isinstance(tolerance, (int, float)) and tolerance > 0):
+    if not (isinstance(tolerance, (int, float)) and not isinstance(tolerance, bool) and tolerance > 0):
         raise ValueError(f"tolerance: expected a float > 0 (K), got {tolerance!r}.")
-    options = ThermalOptions() if options is None else options
-    if not isinstance(options, ThermalOptions):
+    if options is not None and not isinstance(options, ThermalOptions):
         raise TypeError(f"options: expected ThermalOptions, got {type(options).__name__}.")
-
-    params = params_from_dataset(ds)
+    if params is None:
+        params = params_from_dataset(ds)  # a saved result: its record is the source
+    elif not isinstance(params, Params):
+        raise TypeError(f"params: expected Params or None, got {type(params).__name__}.")
     tp = _resolve_thermal(params, thermal_params, overrides)
-
-    like = ds["dynamic_load"]
-    F_b = like.values.astype(np.float64)
-    n_b = ds["stressed_rollers"].transpose(*like.dims).values.astype(np.float64)
-    omega_1 = ds["speed"].broadcast_like(like).transpose(*like.dims).values.astype(np.float64)
-    align = functools.partial(_along_member, like=like)
-    lam = align(params.operating.lam)
-    bearing = jax.tree.map(align, params.bearing)
-    thermal = jax.tree.map(align, tp)
-
-    values, bits, converged = _thermal_core(
-        F_b, n_b, omega_1, lam, bearing, thermal,
-        method=method, tolerance=float(tolerance), max_iterations=int(max_iterations), options=options,
+    return thermal_dataset(
+        ds, params, tp, method=method, max_iterations=max_iterations, tolerance=tolerance, options=options
     )
-
-    out = ds.copy(deep=False)
-    out.attrs = dict(ds.attrs)
-    dims = like.dims
-    for name, value in values.items():
-        units, long_name = THERMAL_VARIABLES[name]
-        out[name] = (dims, np.asarray(value, dtype=np.float64), {"units": units, "long_name": long_name})
-    units, long_name = THERMAL_VARIABLES["thermal_flags"]
-    out["thermal_flags"] = (
-        dims,
-        np.asarray(bits, dtype=np.int32),
-        {"units": units, "long_name": long_name, "flag_meanings": thermal_flag_table(options)},
-    )
-    not_converged = np.where(np.asarray(converged), 0, int(Status.THERMAL_NOT_CONVERGED)).astype(np.int32)
-    if "status" in ds:
-        status = ds["status"].transpose(*dims).values.astype(np.int32) | not_converged
-        out["status"] = (dims, status, dict(ds["status"].attrs))
-    else:
-        out["status"] = (dims, not_converged, {"units": "-", "long_name": "status bit field (0 = ok)"})
-
-    out = _record_thermal(out, tp)
-    out.attrs["thermal_solver"] = json.dumps(
-        {"method": method, "tolerance": float(tolerance), "max_iterations": int(max_iterations)}
-        if method == "gauss-seidel"
-        else {"method": method}
-    )
-    out.attrs["thermal_options"] = json.dumps(
-        {f.name: _jsonable(getattr(options, f.name)) for f in dataclasses.fields(options)}
-    )
-    return out
 
 
 def _jsonable(v):

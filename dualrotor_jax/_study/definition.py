@@ -1,0 +1,236 @@
+"""A study, defined once: what it varies, about which base, over which speeds, how.
+
+:func:`define_study` validates everything a study needs before anything is
+allocated or compiled (axes, base parameters and their overrides, every grid point,
+speeds, solver settings, options) and returns a frozen :class:`StudyDefinition`,
+which :func:`~dualrotor_jax._study.run.run_study` consumes as it is. A study file
+(:mod:`~dualrotor_jax._study.study_file`) and Python arguments build the same object.
+Its :meth:`~StudyDefinition.to_record` is what a result stores in ``attrs["study"]``;
+:meth:`StudyDefinition.from_record` re-creates the same study from it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._engine.config import SweepConfig
+from .._engine.schedule import check_speeds
+from .._params.groups import Params, default_params, overrides_of
+from .._thermal.response import check_thermal_method
+from .._version import __version__
+from .axes import MODES, StudyAxis, axis_points, build_axes
+
+__all__ = ["StudyDefinition", "define_study", "GridPointError"]
+
+
+class GridPointError(ValueError):
+    """A grid value that is not a valid parameter value about the study's base;
+    ``key`` is the axis."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key = key
+
+
+@dataclass(frozen=True)
+class StudyDefinition:
+    """A validated study. Build it with :func:`define_study` (or read one with
+    :func:`~dualrotor_jax.read_study`); run it with :meth:`run`.
+
+    Attributes
+    ----------
+    name, description : str
+        Recorded in the result; ``name`` also names the CLI's default output.
+    mode : {"product", "zip", "one-at-a-time"}
+        How the axes combine.
+    axes : tuple of StudyAxis
+        The varied parameters and their values (SI units), in order.
+    speeds : numpy.ndarray (rad/s)
+        LP speeds of the run-up, strictly increasing.
+    base : Params
+        The parameter set the axes vary (the defaults with ``overrides`` applied).
+    overrides : dict
+        The base's overrides of the defaults (SI units, field names): the ``[params]``
+        of a study file, or what a Python ``params=`` set changes.
+    config : SweepConfig
+        Step rule and windows.
+    chunk_size : int
+        Dynamic members integrated per compiled call.
+    thermal_method : {"direct", "gauss-seidel"}
+        Solver of the thermal network, Eq. (8).
+    plot_vars : tuple of str
+        What ``dualrotor run --plot`` and ``dualrotor plot`` draw.
+    source : str
+        The file it came from, if any (not part of the record).
+    """
+
+    name: str
+    mode: str
+    axes: tuple
+    speeds: np.ndarray
+    base: Params
+    overrides: dict
+    config: SweepConfig
+    chunk_size: int = 64
+    thermal_method: str = "direct"
+    description: str = ""
+    plot_vars: tuple = ()
+    source: str = ""
+
+    # -- views of the definition -----------------------------------------------------
+    @property
+    def grid(self) -> dict:
+        """``{parameter: [values]}`` in SI units."""
+        return {a.name: list(a.values) for a in self.axes}
+
+    @property
+    def base_params(self) -> Params:
+        return self.base
+
+    def to_record(self) -> dict:
+        """Everything needed to re-run the study (JSON-able, SI units)."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "mode": self.mode,
+            "grid": self.grid,
+            "units": {a.name: a.meta.unit for a in self.axes},
+            "speeds_rad_s": self.speeds.tolist(),
+            "params": dict(self.overrides),
+            "solver": self.config.to_dict(),
+            "chunk_size": int(self.chunk_size),
+            "thermal_method": self.thermal_method,
+            "plot_vars": list(self.plot_vars),
+        }
+
+    to_dict = to_record
+
+    @classmethod
+    def from_record(cls, record: Mapping | str) -> StudyDefinition:
+        """The study a result's ``attrs["study"]`` (a dict or its JSON) describes."""
+        r = json.loads(record) if isinstance(record, str) else dict(record)
+        return define_study(
+            r.get("grid", {}),
+            r["speeds_rad_s"],
+            overrides=r.get("params", {}),
+            mode=r.get("mode", "product"),
+            config=SweepConfig.from_dict(r.get("solver", {})),
+            chunk_size=r.get("chunk_size", 64),
+            thermal_method=r.get("thermal_method", "direct"),
+            name=r.get("name", ""),
+            description=r.get("description", ""),
+            plot_vars=r.get("plot_vars", ()),
+        )
+
+    def digest(self) -> str:
+        """Hash of everything that determines the result, and the package version
+        (a checkpoint is resumed only into the study it was written for)."""
+        payload = {k: v for k, v in self.to_record().items() if k not in ("name", "plot_vars")}
+        payload["base_parameters"] = {k: e["value"] for k, e in self.base.to_dict().items()}
+        payload["version"] = __version__
+        return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+    def replace(self, **changes) -> StudyDefinition:
+        """A copy with some parts changed (any argument of :func:`define_study`:
+        ``chunk_size=``, ``speeds=``, ``grid=``, ``params=``, ...), validated again."""
+        parts = {
+            "grid": self.grid, "speeds": self.speeds, "overrides": self.overrides, "mode": self.mode,
+            "config": self.config, "chunk_size": self.chunk_size, "thermal_method": self.thermal_method,
+            "name": self.name, "description": self.description, "plot_vars": self.plot_vars, "source": self.source,
+        }
+        if "params" in changes:
+            parts.pop("overrides")
+        parts.update(changes)
+        return define_study(parts.pop("grid"), parts.pop("speeds"), **parts)
+
+    def run(self, **options):
+        """Run the study: :func:`~dualrotor_jax.run_study` with this definition
+        (``output=``, ``resume=``, ``overwrite=``, ``executor=``, ``threads=``,
+        ``progress=``)."""
+        from .run import run_study  # run imports this module: the one real cycle
+
+        return run_study(self, **options)
+
+
+def _check_int(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}.")
+    return int(value)
+
+
+def _check_base(params, overrides) -> tuple[Params, dict]:
+    if params is not None and overrides:
+        raise ValueError("give either params= (a Params set) or overrides= (names and values), not both.")
+    if params is None:
+        if not isinstance(overrides, Mapping):
+            raise TypeError(f"overrides: expected a mapping of parameter names to values, got {type(overrides).__name__}.")
+        base = default_params(**overrides)
+        return base, overrides_of(base, names=list(overrides))
+    if not isinstance(params, Params) or params.batch_shape != ():
+        raise TypeError("params: expected one Params set (the base of the study).")
+    return params, overrides_of(params)
+
+
+def _check_points(base: Params, axes: Sequence[StudyAxis], mode: str) -> None:
+    """Every grid value must be a valid parameter value about this base (errors name
+    the point), and zip lists must pair up."""
+    if mode == "zip" and axes:
+        lengths = {a.name: len(a.values) for a in axes}
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"grid: zip mode needs lists of equal length, got {lengths}.")
+    if mode == "one-at-a-time" and not axes:
+        raise ValueError("grid: one-at-a-time mode needs at least one parameter.")
+    for a in axes:
+        for point in axis_points([a]):
+            try:
+                base.replace(**point)
+            except ValueError as exc:
+                raise GridPointError(a.name, f"grid point {point}: {exc}") from None
+
+
+def define_study(
+    grid: Mapping[str, Sequence],
+    speeds,
+    *,
+    params: Params | None = None,
+    overrides: Mapping | None = None,
+    mode: str = "product",
+    config: SweepConfig | None = None,
+    chunk_size: int = 64,
+    thermal_method: str = "direct",
+    name: str = "",
+    description: str = "",
+    plot_vars: Sequence[str] = (),
+    source: str = "",
+) -> StudyDefinition:
+    """Validate a study's parts into a :class:`StudyDefinition` (the one place a study
+    is validated). ``params`` (a base set) or ``overrides`` (of the defaults, by
+    name or symbol, values with units) give the base; the other arguments are those
+    of :func:`~dualrotor_jax.run_study`. Raises ``ValueError``/``TypeError`` naming
+    the argument."""
+    if not isinstance(mode, str) or mode not in MODES:
+        raise ValueError(f"mode: {mode!r} is not one of {', '.join(MODES)}.")
+    chunk_size = _check_int("chunk_size", chunk_size, 1)
+    thermal_method = check_thermal_method(thermal_method)
+    config = SweepConfig() if config is None else config
+    if not isinstance(config, SweepConfig):
+        raise TypeError(f"config: expected SweepConfig, got {type(config).__name__}.")
+    for label, text in (("name", name), ("description", description)):
+        if not isinstance(text, str):
+            raise TypeError(f"{label}: expected a string, got {text!r}.")
+    if isinstance(plot_vars, str) or not all(isinstance(v, str) for v in plot_vars):
+        raise ValueError(f"plot_vars: expected a list of variable names, got {plot_vars!r}.")
+    speeds = check_speeds(speeds)
+    base, recorded = _check_base(params, {} if overrides is None else overrides)
+    axes = tuple(build_axes(grid))
+    _check_points(base, axes, mode)
+    return StudyDefinition(
+        name=name, mode=mode, axes=axes, speeds=speeds, base=base, overrides=recorded, config=config,
+        chunk_size=chunk_size, thermal_method=thermal_method, description=description,
+        plot_vars=tuple(plot_vars), source=str(source),
+    )
