@@ -39,6 +39,7 @@ __all__ = [
     "member_sweep",
     "run_branch",
     "start_state",
+    "settle_window",
     "solve_window",
     "state_field",
     "phase_rates",
@@ -91,7 +92,7 @@ _N_INTEGRALS = 13
 def solve_window(field, y0, n_steps, dt, case, *, saveat=None):
     """One window: ``n_steps`` fixed RK4 steps of ``dt`` seconds of ``field`` (time in
     steps, ``tau = t / dt``) from ``y0``; the diffrax solution (default: the end
-    state only). Shared by the sweep and by the point analysis."""
+    state only). Shared by the sweep and by the operating-point analysis."""
     return diffrax.diffeqsolve(
         diffrax.ODETerm(field),
         RK4(),
@@ -112,6 +113,21 @@ def _window(field, y0, n_steps, dt, case):
     sol = solve_window(field, y0, n_steps, dt, case)
     failed = sol.result != diffrax.RESULTS.successful
     return sol.ys[-1], sol.stats["num_steps"], failed
+
+
+def settle_window(case, y, phase, n_settle, dt_settle):
+    """The settle window at one speed: ``n_settle`` RK4 steps of ``dt_settle`` (s) of
+    Eq. (1) from state ``y`` (zero steps when ``settle_time = 0``), with the
+    continuous phases ``phase`` (rad, MODEL.md section 1) carried across it at the
+    rates of ``case``. Returns ``(y, phase, num_steps, failed)``.
+
+    The one settle step of the package: the sweep's speed step and the
+    operating-point analysis (which settles at its speed the way the sweep does
+    before recording) both take it.
+    """
+    y, steps, failed = _window(state_field, y, n_settle, dt_settle, case)
+    phase = jnp.mod(phase + phase_rates(case) * (n_settle * dt_settle), _TWO_PI)
+    return y, phase, steps, failed
 
 
 def _variance(mean_sq, mean):
@@ -135,9 +151,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         case = speed_case(params, omega1, phase, n_max)
         omegas = phase_rates(case)
 
-        # settle window (zero steps when settle_time = 0)
-        y, steps_s, fail_s = _window(state_field, y, n_settle, dt_settle, case)
-        phase = jnp.mod(phase + omegas * (n_settle * dt_settle), _TWO_PI)
+        y, phase, steps_s, fail_s = settle_window(case, y, phase, n_settle, dt_settle)
 
         # Record window in two halves (n_record is even), statistics integrated on
         # the fly. Comparing the halves tells a periodic response (identical halves
