@@ -1,9 +1,11 @@
 """Jumps and bi-stable intervals of a run-up / run-down sweep (the paper's Figs. 4, 9-19).
 
-Post-processing only (NumPy and xarray, no JAX): it reads a sweep result with dims
+Post-processing (NumPy and xarray): it reads a sweep result with dims
 ``(..., direction, speed)`` and returns, per grid point and resonance region, the jump
 speeds, the jump amplitudes and the bi-stable interval. See :func:`find_jumps` for the
-algorithm and :func:`jump_table` for a plain-text summary.
+algorithm and :func:`jump_table` for a plain-text summary. Naming the regions after
+what drives them (:mod:`.regions`) takes the Campbell diagram of each parameter set
+(:mod:`.campbell`, JAX), once per distinct set.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
+
+from .regions import REGIONS, assign_regions, region_boundaries, warn_unnamed
 
 __all__ = ["find_jumps", "jump_table"]
 
@@ -146,6 +150,164 @@ def _point(
     return found
 
 
+class _Curves(NamedTuple):
+    """The two branches of the analysed variable, speeds ascending, grid dims first."""
+
+    speeds: np.ndarray  # (speed,)
+    speed_units: str
+    grid_dims: tuple[str, ...]
+    up: np.ndarray  # grid + (speed,)
+    down: np.ndarray
+
+
+def _input_curve(ds, var: str) -> tuple[xr.DataArray, str, dict]:
+    """``(DataArray, its name, attrs to carry)`` of ``find_jumps``'s input, validated."""
+    if isinstance(ds, xr.DataArray):
+        da, attrs = ds, dict(ds.attrs)
+        name = ds.name if ds.name is not None else var
+    elif isinstance(ds, xr.Dataset):
+        if var not in ds.data_vars:
+            raise ValueError(f"find_jumps: no variable {var!r} in the dataset; it has {sorted(ds.data_vars)}.")
+        da, attrs, name = ds[var], dict(ds.attrs), var
+    else:
+        raise TypeError(f"find_jumps: expected an xarray Dataset or DataArray, got {type(ds).__name__}.")
+    for dim in ("direction", "speed"):
+        if dim not in da.dims:
+            raise ValueError(f"find_jumps: {name!r} has dims {da.dims}; it needs 'direction' and 'speed'.")
+    if "direction" not in da.coords or not {"up", "down"} <= set(np.asarray(da["direction"]).tolist()):
+        raise ValueError("find_jumps: the 'direction' dim needs coords 'up' and 'down'.")
+    return da, name, attrs
+
+
+def _check_options(options: dict, max_regions: int, regions) -> None:
+    o = options
+    if o["rtol"] < 0 or o["atol_frac"] < 0 or o["jump_rtol"] < 0 or (o["atol"] is not None and o["atol"] < 0):
+        raise ValueError("find_jumps: rtol, atol, atol_frac and jump_rtol must be >= 0.")
+    if o["jump_speed"] not in ("midpoint", "last"):
+        raise ValueError(f"find_jumps: jump_speed must be 'midpoint' or 'last', got {o['jump_speed']!r}.")
+    if o["min_speeds"] < 1 or o["min_gap"] < 1 or max_regions < 1:
+        raise ValueError("find_jumps: min_speeds, min_gap and max_regions must be >= 1.")
+    if regions not in ("auto", "physical", "order"):
+        raise ValueError(f"find_jumps: regions must be 'auto', 'physical' or 'order', got {regions!r}.")
+
+
+def _resolve_regions(regions: str, ds, max_regions: int) -> str:
+    """"physical" or "order" (see ``find_jumps``'s step 7)."""
+    recorded = isinstance(ds, xr.Dataset) and "parameters" in ds.attrs
+    if regions == "auto":
+        regions = "physical" if recorded else "order"
+    if regions == "physical":
+        if not recorded:
+            raise ValueError(
+                "find_jumps: regions='physical' needs the parameters a result records (the "
+                "Dataset of sweep or run_study, not a bare DataArray); pass regions='order'."
+            )
+        if max_regions != 2:
+            raise ValueError(f"find_jumps: max_regions={max_regions} applies to regions='order'; "
+                             "the physical regions are A and B.")
+    return regions
+
+
+def _curves(da: xr.DataArray) -> _Curves:
+    if "speed" in da.coords:
+        da = da.sortby("speed")
+        speeds = np.asarray(da["speed"], dtype=np.float64)
+        speed_units = da["speed"].attrs.get("units", "rad/s")
+    else:
+        speeds = np.arange(da.sizes["speed"], dtype=np.float64)
+        speed_units = "-"
+    grid_dims = tuple(d for d in da.dims if d not in ("direction", "speed"))
+    up = np.asarray(da.sel(direction="up").transpose(*grid_dims, "speed"), dtype=np.float64)
+    down = np.asarray(da.sel(direction="down").transpose(*grid_dims, "speed"), dtype=np.float64)
+    return _Curves(speeds, speed_units, grid_dims, up, down)
+
+
+def _threshold(curves: _Curves, atol: float | None, atol_frac: float) -> float:
+    """The absolute threshold of step 2: ``atol``, or ``atol_frac`` times the largest
+    ``|value|`` of the whole input."""
+    if atol is not None:
+        return float(atol)
+    finite = np.abs(np.concatenate([curves.up.ravel(), curves.down.ravel()]))
+    finite = finite[np.isfinite(finite)]
+    return atol_frac * float(finite.max()) if finite.size else 0.0
+
+
+def _by_order(found: dict, n_regions: np.ndarray, max_regions: int, name: str) -> dict[str, np.ndarray]:
+    """Step 7, ``regions="order"``: the first ``max_regions`` loops in order of speed."""
+    out = {k: np.full(n_regions.shape + (max_regions,), np.nan) for k in _OUTPUTS}
+    for idx, rows in found.items():
+        for j, row in enumerate(rows[:max_regions]):
+            for k, v in row.items():
+                out[k][idx + (j,)] = v
+    n_over = int(np.sum(n_regions > max_regions))
+    if n_over:
+        warnings.warn(
+            f"find_jumps: {n_over} grid point(s) of {name!r} have more than max_regions="
+            f"{max_regions} regions (up to {int(n_regions.max())}); those at the highest "
+            "speeds were dropped.",
+            UserWarning,
+            stacklevel=3,
+        )
+    return out
+
+
+def _physically(found: dict, grid_shape: tuple, ds: xr.Dataset, curves: _Curves, name: str):
+    """Step 7, ``regions="physical"``: each loop named A or B after the contact mode's
+    critical speeds (:mod:`.regions`); returns the outputs and the extra variables."""
+    extra = region_boundaries(ds, curves.grid_dims, grid_shape, curves.speeds)
+    out = {k: np.full(grid_shape + (2,), np.nan) for k in _OUTPUTS}
+    dropped = unbounded = 0
+    for idx, rows in found.items():
+        named, n_dropped = assign_regions(rows, float(extra["region_boundary"][idx]))
+        if rows and math.isnan(extra["region_boundary"][idx]):
+            unbounded += 1
+        else:
+            dropped += n_dropped
+        for j, row in enumerate(named):
+            for k, v in (row or {}).items():
+                out[k][idx + (j,)] = v
+    warn_unnamed(name, dropped, unbounded)
+    return out, extra
+
+
+_EXTRA = {
+    "critical_speed": ("rad/s", "critical speed of the contact mode: 1xHP line (A), 1xLP line (B)"),
+    "region_boundary": ("rad/s", "A/B boundary sqrt(omega_A* omega_B*) of the critical speeds"),
+    "contact_stiffness": ("N/m", "isotropic bearing stiffness of the critical speeds (whirl secant, Eq. 2)"),
+}
+_REGION_NAMES = {
+    "order": "resonance region, in order of speed",
+    "physical": "resonance region: A driven by the HP unbalance (1xHP), B by the LP unbalance (1xLP), "
+                "through the contact mode",
+}
+
+
+def _jumps_dataset(out: dict, n_regions, extra: dict, da, curves: _Curves, name: str, jump_speed: str,
+                   regions: str) -> xr.Dataset:
+    dims = curves.grid_dims + ("region",)
+    value_units = da.attrs.get("units")
+    res = xr.Dataset()
+    for k, (kind, long_name) in _OUTPUTS.items():
+        res[k] = (dims, out[k])
+        a = {"long_name": f"{long_name} of {name}" if kind == "value" else long_name}
+        if k in _SPEED_NOTES:
+            a["long_name"] += _SPEED_NOTES[k][jump_speed]
+        units = curves.speed_units if kind == "speed" else value_units
+        if units is not None:
+            a["units"] = units
+        res[k].attrs.update(a)
+    res["n_regions"] = (curves.grid_dims, n_regions)
+    res["n_regions"].attrs.update(units="-", long_name="number of regions found (before naming or max_regions)")
+    for k, values in extra.items():
+        res[k] = (dims if values.ndim == len(dims) else curves.grid_dims, values)
+        res[k].attrs.update(units=_EXTRA[k][0], long_name=_EXTRA[k][1])
+    labels = list(REGIONS) if regions == "physical" else [_region_label(i) for i in range(out["omega_up"].shape[-1])]
+    res = res.assign_coords(region=("region", labels))
+    res["region"].attrs.update(units="-", long_name=_REGION_NAMES[regions])
+    keep = {c: da.coords[c] for c in da.coords if set(da.coords[c].dims) <= set(curves.grid_dims)}
+    return res.assign_coords(keep)
+
+
 def find_jumps(
     ds: xr.Dataset | xr.DataArray,
     var: str = "dynamic_load",
@@ -159,6 +321,7 @@ def find_jumps(
     max_regions: int = 2,
     require_jump: bool = True,
     jump_speed: str = "midpoint",
+    regions: str = "auto",
 ) -> xr.Dataset:
     """Jump speeds, jump amplitudes and bi-stable intervals of a run-up / run-down sweep.
 
@@ -215,12 +378,22 @@ def find_jumps(
        steep flank that one branch has not yet settled at, or noise) are no loop.
        A region with one jump is kept, the other jump NaN (e.g. a loop cut by the end
        of the speed grid).
-    7. Regions are labelled "A", "B", ... in order of speed at each grid point;
-       ``max_regions`` sets the size of the ``region`` dim. Where a grid point has
-       more regions, those at the highest speeds are dropped with a ``UserWarning``
-       (``n_regions`` still counts them); where it has fewer, the rest are NaN.
-       Labels are ordinal per grid point: if a parameter removes the lower loop at one
-       grid point, its remaining loop is labelled "A" there.
+    7. Regions are named. ``regions="physical"``: "A" is the loop the HP unbalance
+       drives through the contact mode, "B" the loop the LP unbalance drives (the
+       paper's regions), each loop named after the contact mode's critical speed it
+       lies nearer to (its centre ``sqrt(bistable_lo bistable_hi)`` below or above
+       ``sqrt(omega_A* omega_B*)``, the critical speeds of the 1xHP and 1xLP lines;
+       see :mod:`dualrotor_jax._analysis.regions`). A region with no loop is NaN,
+       whatever the other region holds; where two loops fall on one side, the one with
+       the larger total jump is kept, with a ``UserWarning``. The parameters come
+       from the result's ``parameters`` attr and its grid coordinates.
+       ``regions="order"``: "A", "B", ... in order of speed at each grid point, the
+       first ``max_regions``; where a grid point has more regions, those at the
+       highest speeds are dropped with a ``UserWarning`` (``n_regions`` still counts
+       them); where it has fewer, the rest are NaN. These labels are ordinal: where a
+       parameter removes the lower loop, the remaining loop is labelled "A".
+       ``regions="auto"`` (default): "physical" for a Dataset that records its
+       parameters (a result of ``sweep`` or ``run_study``), else "order".
 
     Jump speeds are read off the speed grid: they are known to about one speed step.
 
@@ -249,11 +422,14 @@ def find_jumps(
         Least number of agreeing speeds that separates two regions (default 2: regions
         one agreeing speed apart are merged).
     max_regions : int
-        Size of the ``region`` dim (default 2, the paper's regions A and B).
+        Size of the ``region`` dim with ``regions="order"`` (default 2; the physical
+        regions are always A and B).
     require_jump : bool
         Discard regions with no jump at either end (default True).
     jump_speed : {"midpoint", "last"}
         How a jump speed is read off the speed grid (default "midpoint"; see step 5).
+    regions : {"auto", "physical", "order"}
+        How regions are named (default "auto"; see step 7).
 
     Returns
     -------
@@ -264,99 +440,32 @@ def find_jumps(
         rad/s), ``jump_up``, ``jump_down`` (units of ``var``; no ``units`` attr where
         ``var`` has none), NaN where a region or its jump is absent, and ``n_regions``
         (regions found at each grid point, before ``max_regions``). The thresholds
-        used are in the ``jump_detection`` attr (JSON).
+        used are in the ``jump_detection`` attr (JSON). With physical names also
+        ``critical_speed`` (grid, region; rad/s: the contact mode's 1xHP critical speed
+        for A, 1xLP for B), ``region_boundary`` (rad/s) and ``contact_stiffness``
+        (N/m, the bearing stiffness of those critical speeds).
     """
-    if isinstance(ds, xr.DataArray):
-        da = ds
-        attrs = dict(ds.attrs)
-        name = ds.name if ds.name is not None else var
-    elif isinstance(ds, xr.Dataset):
-        if var not in ds.data_vars:
-            raise ValueError(f"find_jumps: no variable {var!r} in the dataset; it has {sorted(ds.data_vars)}.")
-        da = ds[var]
-        attrs = dict(ds.attrs)
-        name = var
-    else:
-        raise TypeError(f"find_jumps: expected an xarray Dataset or DataArray, got {type(ds).__name__}.")
-    for dim in ("direction", "speed"):
-        if dim not in da.dims:
-            raise ValueError(f"find_jumps: {name!r} has dims {da.dims}; it needs 'direction' and 'speed'.")
-    if "direction" not in da.coords or not {"up", "down"} <= set(np.asarray(da["direction"]).tolist()):
-        raise ValueError("find_jumps: the 'direction' dim needs coords 'up' and 'down'.")
-    if rtol < 0 or atol_frac < 0 or jump_rtol < 0 or (atol is not None and atol < 0):
-        raise ValueError("find_jumps: rtol, atol, atol_frac and jump_rtol must be >= 0.")
-    if jump_speed not in ("midpoint", "last"):
-        raise ValueError(f"find_jumps: jump_speed must be 'midpoint' or 'last', got {jump_speed!r}.")
-    if min_speeds < 1 or min_gap < 1 or max_regions < 1:
-        raise ValueError("find_jumps: min_speeds, min_gap and max_regions must be >= 1.")
-
-    if "speed" in da.coords:
-        da = da.sortby("speed")
-        speeds = np.asarray(da["speed"], dtype=np.float64)
-        speed_units = da["speed"].attrs.get("units", "rad/s")
-    else:
-        speeds = np.arange(da.sizes["speed"], dtype=np.float64)
-        speed_units = "-"
-    grid_dims = tuple(d for d in da.dims if d not in ("direction", "speed"))
-    up = np.asarray(da.sel(direction="up").transpose(*grid_dims, "speed"), dtype=np.float64)
-    down = np.asarray(da.sel(direction="down").transpose(*grid_dims, "speed"), dtype=np.float64)
-    grid_shape = up.shape[:-1]
-
-    out = {k: np.full(grid_shape + (max_regions,), np.nan) for k in _OUTPUTS}
-    n_regions = np.zeros(grid_shape, dtype=np.int64)
-    options = dict(
-        rtol=rtol,
-        atol=atol,
-        atol_frac=atol_frac,
-        jump_rtol=jump_rtol,
-        min_speeds=min_speeds,
-        min_gap=min_gap,
-        require_jump=require_jump,
-        jump_speed=jump_speed,
-    )
-    if atol is None:
-        finite = np.abs(np.concatenate([up.ravel(), down.ravel()]))
-        finite = finite[np.isfinite(finite)]
-        thr_abs = atol_frac * float(finite.max()) if finite.size else 0.0
-    else:
-        thr_abs = float(atol)
+    options = dict(rtol=rtol, atol=atol, atol_frac=atol_frac, jump_rtol=jump_rtol, min_speeds=min_speeds,
+                   min_gap=min_gap, require_jump=require_jump, jump_speed=jump_speed)
+    da, name, attrs = _input_curve(ds, var)
+    _check_options(options, max_regions, regions)
+    regions = _resolve_regions(regions, ds, max_regions)
+    curves = _curves(da)
+    grid_shape = curves.up.shape[:-1]
+    thr_abs = _threshold(curves, atol, atol_frac)
     point_options = {k: v for k, v in options.items() if k not in ("atol", "atol_frac")}
-    for idx in np.ndindex(*grid_shape):
-        rows = _point(speeds, up[idx], down[idx], thr_abs=thr_abs, **point_options)
-        n_regions[idx] = len(rows)
-        for j, row in enumerate(rows[:max_regions]):
-            for k, v in row.items():
-                out[k][idx + (j,)] = v
-    n_over = int(np.sum(n_regions > max_regions))
-    if n_over:
-        warnings.warn(
-            f"find_jumps: {n_over} grid point(s) of {name!r} have more than max_regions="
-            f"{max_regions} regions (up to {int(n_regions.max())}); those at the highest "
-            "speeds were dropped.",
-            UserWarning,
-            stacklevel=2,
-        )
-
-    dims = grid_dims + ("region",)
-    value_units = da.attrs.get("units")
-    res = xr.Dataset()
-    for k, (kind, long_name) in _OUTPUTS.items():
-        res[k] = (dims, out[k])
-        a = {"long_name": f"{long_name} of {name}" if kind == "value" else long_name}
-        if k in _SPEED_NOTES:
-            a["long_name"] += _SPEED_NOTES[k][jump_speed]
-        units = speed_units if kind == "speed" else value_units
-        if units is not None:
-            a["units"] = units
-        res[k].attrs.update(a)
-    res["n_regions"] = (grid_dims, n_regions)
-    res["n_regions"].attrs.update(units="-", long_name="number of regions found (before max_regions)")
-    res = res.assign_coords(region=("region", [_region_label(i) for i in range(max_regions)]))
-    res["region"].attrs.update(units="-", long_name="resonance region, in order of speed")
-    keep = {c: da.coords[c] for c in da.coords if set(da.coords[c].dims) <= set(grid_dims)}
-    res = res.assign_coords(keep)
+    found = {
+        idx: _point(curves.speeds, curves.up[idx], curves.down[idx], thr_abs=thr_abs, **point_options)
+        for idx in np.ndindex(*grid_shape)
+    }
+    n_regions = np.array([len(found[idx]) for idx in np.ndindex(*grid_shape)], dtype=np.int64).reshape(grid_shape)
+    if regions == "order":
+        out, extra = _by_order(found, n_regions, max_regions, name), {}
+    else:
+        out, extra = _physically(found, grid_shape, ds, curves, name)
+    res = _jumps_dataset(out, n_regions, extra, da, curves, name, jump_speed, regions)
     attrs["jump_detection"] = json.dumps(
-        {"var": str(name), "max_regions": max_regions, **options, "atol_used": thr_abs}
+        {"var": str(name), "max_regions": max_regions, **options, "atol_used": thr_abs, "regions": regions}
     )
     res.attrs.update(attrs)
     return res

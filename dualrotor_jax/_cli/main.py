@@ -5,6 +5,8 @@
     dualrotor run STUDY.toml [-o OUT.h5] [--plot DIR] [--force]
     dualrotor info OUT.h5
     dualrotor plot OUT.h5 --var T_r [--var dynamic_load ...] [-o DIR]
+    dualrotor plot OUT.h5 --map omega_up --x delta0 --y e1 --region B [-o DIR]
+    dualrotor campbell [STUDY.toml] [--param NAME=VALUE ...] [--bearing open|static|VALUE] --plot DIR
     dualrotor point --speed 675 --branch up [--plot DIR] [-o OUT.h5]
 
 ``python -m dualrotor_jax`` with no arguments runs the default study (the default
@@ -29,6 +31,8 @@ from .._results.files import check_output_path, load
 from .._study.executor import resolve_executor
 from .._study.study_file import default_study, read_study
 from .._version import __version__
+from .campbell import add_parser as add_campbell_parser
+from .maps import add_map_arguments, plot_maps
 from .point import add_parser as add_point_parser
 
 __all__ = ["main"]
@@ -128,7 +132,9 @@ def _cmd_plot(args) -> int:
     result = load(args.file)
     outdir = pathlib.Path(args.output or ".")
     stem = pathlib.Path(args.file).stem
-    for p in plot_result(result, args.var, outdir, stem=stem):
+    if not args.var and not args.map:
+        raise CLIError("plot: pass --var VAR or --map VAR.")
+    for p in plot_result(result, args.var, outdir, stem=stem) + plot_maps(result, args, outdir, stem):
         print(f"plot {p}")
     return 0
 
@@ -159,11 +165,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     plot = sub.add_parser("plot", help="plot variables of a result file")
     plot.add_argument("file")
-    plot.add_argument("--var", action="append", required=True, help="variable to plot (repeatable)")
+    plot.add_argument("--var", action="append", default=[], help="variable to plot (repeatable)")
+    add_map_arguments(plot)
     plot.add_argument("-o", "--output", metavar="DIR", help="folder for the PNG files (default: .)")
     plot.set_defaults(func=_cmd_plot)
 
     add_point_parser(sub)
+    add_campbell_parser(sub)
     return parser
 
 

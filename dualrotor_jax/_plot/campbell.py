@@ -1,0 +1,94 @@
+"""The Campbell diagram as a figure: natural frequencies against LP speed, forward
+whirl solid, backward dashed, the excitation lines 1xLP (``omega1``), 1xHP
+(``omega2 = lam omega1``) and, if asked, roller passing (``Nb omega_c``), and the
+critical speeds where they meet, annotated.
+
+Built on :class:`matplotlib.figure.Figure` with the Agg canvas (no ``pyplot``), like
+the other figures of the package.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import xarray as xr
+
+from .._analysis.campbell import critical_speeds, excitation_ratios
+from .operating_point import _new_figure
+
+__all__ = ["plot_campbell"]
+
+_WHIRL_STYLE = {
+    "forward": dict(color="tab:red", ls="-", lw=1.6),
+    "backward": dict(color="tab:blue", ls="--", lw=1.3),
+    "-": dict(color="0.6", ls=":", lw=1.0),
+}
+_LINE_STYLE = {"1xLP": ("k", "-"), "1xHP": ("k", "-."), "roller passing": ("0.45", ":")}
+
+
+def _draw_modes(ax, ds: xr.Dataset) -> None:
+    w = ds["speed"].values
+    for m in ds["mode"].values:
+        f = ds["natural_frequency"].sel(mode=m).values
+        whirl = ds["whirl"].sel(mode=m).values
+        for kind, style in _WHIRL_STYLE.items():
+            on = whirl == kind
+            # extend each run by one point so that segments of the two kinds join
+            on = on | np.concatenate([[False], on[:-1]])
+            if np.any(on):
+                ax.plot(w, np.where(on, f, np.nan), **style)
+        ax.annotate(f"{m}", (w[-1], f[-1]), xytext=(3, 0), textcoords="offset points",
+                    fontsize=7, va="center", color="0.3")
+
+
+def _draw_critical(ax, crit: xr.Dataset) -> None:
+    for i in range(crit.sizes["critical"]):
+        c = crit.isel(critical=i)
+        forward = str(c["whirl"].values) == "forward"
+        ax.plot(float(c["speed"]), float(c["frequency"]), "o", ms=6 if forward else 4,
+                mfc="gold" if forward else "none", mec="k", mew=0.8, zorder=5)
+        if forward:
+            ax.annotate(f"{float(c['speed']):.0f}", (float(c["speed"]), float(c["frequency"])),
+                        xytext=(4, -10), textcoords="offset points", fontsize=7)
+
+
+def plot_campbell(campbell_ds: xr.Dataset, path=None, *, roller_passing: bool = False,
+                  title: str | None = None):
+    """Figure of a :func:`~dualrotor_jax.campbell` result; returns the Figure and, with
+    ``path``, writes it as a PNG there.
+
+    Each mode's natural frequency (rad/s) against LP speed omega1 (rad/s), coloured by
+    whirl (forward red solid, backward blue dashed, none grey dotted) and numbered at
+    the right; the excitation lines 1xLP and 1xHP (and roller passing); every
+    critical speed of :func:`~dualrotor_jax.critical_speeds` as a circle, filled and
+    annotated with its speed (rad/s) for forward modes.
+    """
+    if not isinstance(campbell_ds, xr.Dataset) or "natural_frequency" not in campbell_ds:
+        raise TypeError("plot_campbell: expected the Dataset of dualrotor_jax.campbell().")
+    ds = campbell_ds
+    fig = _new_figure((8, 5.6))
+    ax = fig.add_subplot()
+    _draw_modes(ax, ds)
+    w = ds["speed"].values
+    fmax = float(np.nanmax(ds["natural_frequency"].values))
+    for name, r in excitation_ratios(ds, roller_passing=roller_passing).items():
+        colour, ls = _LINE_STYLE[name]
+        label = {"1xLP": "1x LP (omega_1)", "1xHP": f"1x HP (omega_2 = {r:g} omega_1)"}.get(
+            name, f"roller passing (Nb omega_c = {r:.3g} omega_1)")
+        ax.plot(w, r * w, color=colour, ls=ls, lw=1.0, label=label)
+    _draw_critical(ax, critical_speeds(ds, roller_passing=roller_passing))
+    for kind in ("forward", "backward"):
+        ax.plot([], [], **_WHIRL_STYLE[kind], label=f"{kind} whirl")
+    ax.set_xlim(w[0], w[-1] * 1.04)
+    ax.set_ylim(0, 1.08 * fmax)
+    ax.set_xlabel("LP speed omega_1 [rad/s]")
+    ax.set_ylabel("natural frequency [rad/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(title or f"Campbell diagram, bearing {ds.attrs.get('bearing', '')}", fontsize="medium")
+    if path is not None:
+        path = pathlib.Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110)
+    return fig
