@@ -38,6 +38,8 @@ from ._results.files import load as load
 from ._results.files import save as save
 from ._analysis.jumps import find_jumps as find_jumps
 from ._analysis.jumps import jump_table as jump_table
+from ._analysis.campbell import campbell as campbell
+from ._analysis.campbell import critical_speeds as critical_speeds
 from ._study.run import run_study as run_study
 from ._study.definition import StudyDefinition as StudyDefinition
 from ._study.definition import define_study as define_study
@@ -49,3 +51,5 @@ from ._analysis.operating_point import analyze_point as analyze_point
 from ._analysis.operating_point import classify_response as classify_response
 from ._plot.operating_point import plot_branches as plot_branches
 from ._plot.operating_point import plot_response as plot_response
+from ._plot.campbell import plot_campbell as plot_campbell
+from ._plot.maps import plot_map as plot_map

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
-from .regions import REGIONS, assign_regions, region_boundaries, warn_unnamed
+from .regions import REGION_VARIABLES, REGIONS, name_regions
 
 __all__ = ["find_jumps", "jump_table"]
 
@@ -251,30 +251,6 @@ def _by_order(found: dict, n_regions: np.ndarray, max_regions: int, name: str) -
     return out
 
 
-def _physically(found: dict, grid_shape: tuple, ds: xr.Dataset, curves: _Curves, name: str):
-    """Step 7, ``regions="physical"``: each loop named A or B after the contact mode's
-    critical speeds (:mod:`.regions`); returns the outputs and the extra variables."""
-    extra = region_boundaries(ds, curves.grid_dims, grid_shape, curves.speeds)
-    out = {k: np.full(grid_shape + (2,), np.nan) for k in _OUTPUTS}
-    dropped = unbounded = 0
-    for idx, rows in found.items():
-        named, n_dropped = assign_regions(rows, float(extra["region_boundary"][idx]))
-        if rows and math.isnan(extra["region_boundary"][idx]):
-            unbounded += 1
-        else:
-            dropped += n_dropped
-        for j, row in enumerate(named):
-            for k, v in (row or {}).items():
-                out[k][idx + (j,)] = v
-    warn_unnamed(name, dropped, unbounded)
-    return out, extra
-
-
-_EXTRA = {
-    "critical_speed": ("rad/s", "critical speed of the contact mode: 1xHP line (A), 1xLP line (B)"),
-    "region_boundary": ("rad/s", "A/B boundary sqrt(omega_A* omega_B*) of the critical speeds"),
-    "contact_stiffness": ("N/m", "isotropic bearing stiffness of the critical speeds (whirl secant, Eq. 2)"),
-}
 _REGION_NAMES = {
     "order": "resonance region, in order of speed",
     "physical": "resonance region: A driven by the HP unbalance (1xHP), B by the LP unbalance (1xLP), "
@@ -300,7 +276,7 @@ def _jumps_dataset(out: dict, n_regions, extra: dict, da, curves: _Curves, name:
     res["n_regions"].attrs.update(units="-", long_name="number of regions found (before naming or max_regions)")
     for k, values in extra.items():
         res[k] = (dims if values.ndim == len(dims) else curves.grid_dims, values)
-        res[k].attrs.update(units=_EXTRA[k][0], long_name=_EXTRA[k][1])
+        res[k].attrs.update(units=REGION_VARIABLES[k][0], long_name=REGION_VARIABLES[k][1])
     labels = list(REGIONS) if regions == "physical" else [_region_label(i) for i in range(out["omega_up"].shape[-1])]
     res = res.assign_coords(region=("region", labels))
     res["region"].attrs.update(units="-", long_name=_REGION_NAMES[regions])
@@ -462,7 +438,7 @@ def find_jumps(
     if regions == "order":
         out, extra = _by_order(found, n_regions, max_regions, name), {}
     else:
-        out, extra = _physically(found, grid_shape, ds, curves, name)
+        out, extra = name_regions(found, list(_OUTPUTS), ds, curves.grid_dims, grid_shape, curves.speeds, name)
     res = _jumps_dataset(out, n_regions, extra, da, curves, name, jump_speed, regions)
     attrs["jump_detection"] = json.dumps(
         {"var": str(name), "max_regions": max_regions, **options, "atol_used": thr_abs, "regions": regions}

@@ -41,7 +41,7 @@ from .._physics.rotor import N_DOF
 from .campbell import campbell, critical_speeds
 from .linearise import bearing_geometry, linearise, mass_matrix
 
-__all__ = ["whirl_contact_stiffness", "bearing_response", "contact_critical_speeds", "region_boundaries", "assign_regions", "warn_unnamed"]
+__all__ = ["whirl_contact_stiffness", "bearing_response", "contact_critical_speeds", "region_boundaries", "assign_regions", "name_regions", "REGION_VARIABLES"]
 
 REGIONS = ("A", "B")
 #: Penetration of the reference whirl, as a fraction of delta0 (see the module docstring).
@@ -189,7 +189,36 @@ def assign_regions(rows: list[dict], boundary: float) -> tuple[list[dict | None]
     return named, dropped
 
 
-def warn_unnamed(name: str, n_dropped: int, n_unbounded: int) -> None:
+#: The variables :func:`name_regions` adds to a jumps result: ``{name: (units, long_name)}``.
+REGION_VARIABLES = {
+    "critical_speed": ("rad/s", "critical speed of the contact mode: 1xHP line (A), 1xLP line (B)"),
+    "region_boundary": ("rad/s", "A/B boundary sqrt(omega_A* omega_B*) of the critical speeds"),
+    "contact_stiffness": ("N/m", "isotropic bearing stiffness of the critical speeds (whirl secant, Eq. 2)"),
+}
+
+
+def name_regions(found: dict, keys: list[str], ds: xr.Dataset, grid_dims: tuple, grid_shape: tuple,
+                 speeds: np.ndarray, name: str):
+    """``find_jumps``'s step 7 with physical names: ``found`` maps each grid index to
+    its loops (dicts of ``keys``); returns ``(out, extra)``, the arrays of ``keys``
+    with a region axis (A, B) and the :data:`REGION_VARIABLES`."""
+    extra = region_boundaries(ds, grid_dims, grid_shape, speeds)
+    out = {k: np.full(grid_shape + (2,), np.nan) for k in keys}
+    dropped = unbounded = 0
+    for idx, rows in found.items():
+        named, n_dropped = assign_regions(rows, float(extra["region_boundary"][idx]))
+        if rows and math.isnan(extra["region_boundary"][idx]):
+            unbounded += 1
+        else:
+            dropped += n_dropped
+        for j, row in enumerate(named):
+            for k, v in (row or {}).items():
+                out[k][idx + (j,)] = v
+    _warn_unnamed(name, dropped, unbounded)
+    return out, extra
+
+
+def _warn_unnamed(name: str, n_dropped: int, n_unbounded: int) -> None:
     """The ``UserWarning`` of loops :func:`assign_regions` could not name."""
     if n_dropped:
         warnings.warn(
