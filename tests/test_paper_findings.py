@@ -78,9 +78,17 @@ def test_fewer_rollers_do_not_raise_the_jump_speeds_and_lower_the_jump(paper):
 
 
 def test_speed_ratio_moves_region_A(paper):
+    """lambda up: omega_A down (the HP unbalance drives A). At lam = 1.1 this coarse grid
+    finds one loop, at 820-840 rad/s, which the LP unbalance drives (doubling e1 moves
+    it up, doubling e2 does not): region B, so A is NaN there (physical names; by
+    order of speed it used to be called A). The contact mode's 1xHP critical speed,
+    where A sits, falls with lambda at every value."""
     j = jumps(paper, "lam", region="A")
     w = [float(j.omega_up.sel(lam=v)) for v in (1.1, 1.2, 1.25)]
-    assert w[0] > w[1] > w[2]  # lambda up: omega_A down (the HP unbalance drives A)
+    assert w[1] > w[2]
+    assert np.isnan(w[0]) or w[0] > w[1]
+    crit = [float(j.critical_speed.sel(lam=v)) for v in (1.1, 1.2, 1.25)]
+    assert crit[0] > crit[1] > crit[2]
 
 
 def test_thermal_parameters_shift_temperatures_only(paper):

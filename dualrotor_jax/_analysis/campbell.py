@@ -166,9 +166,10 @@ def campbell(params: Params, speeds, *, bearing="static") -> xr.Dataset:
         ("forward" / "backward" in the LP's sense of rotation, "-" none),
         ``whirl_ratio`` (1), ``lp_fraction`` (1, the LP rotor's share of the modal
         kinetic energy) and ``bearing_energy_fraction`` (1, the bearing's share of the
-        modal strain energy: near 1 for the contact mode). attrs: the parameters with their sources, the bearing and what
-        was linearised, ``lam`` and the roller-passing ratio ``Nb omega_c / omega1``
-        (read by :func:`critical_speeds`), the package version.
+        modal strain energy; 0 with the bearing open). attrs: the parameters with
+        their sources, the bearing and what was linearised, ``lam`` and the
+        roller-passing ratio ``Nb omega_c / omega1`` (read by :func:`critical_speeds`),
+        the package version.
     """
     params = _check_params(params)
     speeds = check_campbell_speeds(speeds)

@@ -2,26 +2,32 @@
 through the contact mode, and B, the loop the LP unbalance drives (the paper's
 Figs. 4, 9; MODEL.md section 8).
 
-Both loops are resonances of one mode, the *contact mode* (the forward whirl in which
-the bearing stores most of the strain energy: the HP rotor pivoting about its support
-k3 against the bearing), reached by two excitation lines of the Campbell diagram:
-``omega2 = lam omega1`` (HP unbalance e2) meets it at the critical speed
-``omega_A*``, ``omega1`` (LP unbalance e1) at ``omega_B* > omega_A*`` (``|lam| > 1``).
-A loop is named after the critical speed it lies nearer to, in ratio: it is "A" where
-its centre ``sqrt(bistable_lo bistable_hi)`` lies below the boundary
-``sqrt(omega_A* omega_B*)``, else "B". A grid point with one loop names that loop so;
-the other region is NaN there, never filled by relabelling.
+Both loops are resonances of one mode, the *contact mode* (at the defaults the HP
+rotor pivoting about its support k3 against the bearing, forward whirl), reached by
+two excitation lines of the Campbell diagram: ``omega2 = lam omega1`` (HP unbalance
+e2) meets it at the critical speed ``omega_A*``, ``omega1`` (LP unbalance e1) at
+``omega_B* > omega_A*`` (``|lam| > 1``). Of the modes each line meets, whirling in
+the excitation's sense, the contact mode is the one whose resonance drives the
+bearing hardest: the largest relative displacement at the bearing in the linearised
+unbalance response (:func:`bearing_response`). A loop is named after the critical
+speed it lies nearer to, in ratio: "A" where its centre ``sqrt(bistable_lo
+bistable_hi)`` lies below the boundary ``sqrt(omega_A* omega_B*)``, else "B". A grid
+point with one loop names that loop so; the other region is NaN there, never filled
+by relabelling.
 
 The contact in motion has no stiffness at the static state (Hertz 10/9 with
 clearance), so the critical speeds are those of :func:`.campbell.campbell` with the
 bearing as the isotropic spring that Eq. (2), averaged over the cage angle, presents
 to a circular whirl of radius ``1.5 delta0`` (a penetration of half the clearance
-``delta0``): its secant stiffness (:func:`whirl_contact_stiffness`; 3.3e7 N/m at the
-defaults). With it the contact mode's critical speeds fall on the reference run's
-loops (682 and 869 rad/s against loops at 670-690 and 840-890 rad/s; lam = 1.1 and
-1.25 likewise, MODEL.md section 9). The names depend on the stiffness only through
-the boundary, which moves from 704 to 822 rad/s at the defaults for penetrations from
-delta0/5 to 2 delta0, between every loop of the reference variants.
+``delta0``): its secant stiffness (:func:`whirl_contact_stiffness`; 3.29e7 N/m at the
+defaults, for a whirl carrying about 500 N, the loops' dynamic load). With it the
+contact mode's critical speeds fall on the reference run's loops (685 and 876 rad/s
+against loops at 670-690 and 840-890 rad/s; lam = 1.1: 748 / 851 against about 750 /
+830-910; lam = 1.25: 658 / 888 against 640-660 / 830-910; MODEL.md section 9). The
+names depend on the stiffness only through the boundary: 775 rad/s at the defaults,
+between the highest A loop (about 715 rad/s, delta0 = 5 um) and the lowest B loop
+(about 830 rad/s) of the reference variants; it moves from 709 to 823 rad/s for
+penetrations from delta0/5 to 2 delta0 (1.1e7 to 1.0e8 N/m).
 """
 
 from __future__ import annotations
@@ -34,9 +40,8 @@ from functools import lru_cache
 import numpy as np
 import xarray as xr
 
-from .._params.groups import default_params
+from .._params.groups import BearingParams, OperatingParams, RotorParams, default_params
 from .._params.spec import group_meta
-from .._params.groups import BearingParams, OperatingParams, RotorParams
 from .._physics.rotor import N_DOF
 from .campbell import campbell, critical_speeds
 from .linearise import bearing_geometry, linearise, mass_matrix

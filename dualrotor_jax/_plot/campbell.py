@@ -39,7 +39,7 @@ def _draw_modes(ax, ds: xr.Dataset) -> None:
             if np.any(on):
                 ax.plot(w, np.where(on, f, np.nan), **style)
         ax.annotate(f"{m}", (w[-1], f[-1]), xytext=(3, 0), textcoords="offset points",
-                    fontsize=7, va="center", color="0.3")
+                    fontsize=7, va="center", color="0.3", annotation_clip=True)
 
 
 def _draw_critical(ax, crit: xr.Dataset) -> None:
@@ -54,7 +54,7 @@ def _draw_critical(ax, crit: xr.Dataset) -> None:
 
 
 def plot_campbell(campbell_ds: xr.Dataset, path=None, *, roller_passing: bool = False,
-                  title: str | None = None):
+                  title: str | None = None, frequency_max: float | None = None):
     """Figure of a :func:`~dualrotor_jax.campbell` result; returns the Figure and, with
     ``path``, writes it as a PNG there.
 
@@ -62,7 +62,9 @@ def plot_campbell(campbell_ds: xr.Dataset, path=None, *, roller_passing: bool = 
     whirl (forward red solid, backward blue dashed, none grey dotted) and numbered at
     the right; the excitation lines 1xLP and 1xHP (and roller passing); every
     critical speed of :func:`~dualrotor_jax.critical_speeds` as a circle, filled and
-    annotated with its speed (rad/s) for forward modes.
+    annotated with its speed (rad/s) for forward modes. The frequency axis reaches
+    ``frequency_max`` (rad/s; default: the modes', but no higher than 1.25 times the
+    steepest excitation line at the last speed, where the lines can meet them).
     """
     if not isinstance(campbell_ds, xr.Dataset) or "natural_frequency" not in campbell_ds:
         raise TypeError("plot_campbell: expected the Dataset of dualrotor_jax.campbell().")
@@ -71,8 +73,10 @@ def plot_campbell(campbell_ds: xr.Dataset, path=None, *, roller_passing: bool = 
     ax = fig.add_subplot()
     _draw_modes(ax, ds)
     w = ds["speed"].values
-    fmax = float(np.nanmax(ds["natural_frequency"].values))
-    for name, r in excitation_ratios(ds, roller_passing=roller_passing).items():
+    lines = excitation_ratios(ds, roller_passing=roller_passing)
+    fmax = min(1.08 * float(np.nanmax(ds["natural_frequency"].values)), 1.25 * max(lines.values()) * w[-1])
+    fmax = fmax if frequency_max is None else float(frequency_max)
+    for name, r in lines.items():
         colour, ls = _LINE_STYLE[name]
         label = {"1xLP": "1x LP (omega_1)", "1xHP": f"1x HP (omega_2 = {r:g} omega_1)"}.get(
             name, f"roller passing (Nb omega_c = {r:.3g} omega_1)")
@@ -80,13 +84,15 @@ def plot_campbell(campbell_ds: xr.Dataset, path=None, *, roller_passing: bool = 
     _draw_critical(ax, critical_speeds(ds, roller_passing=roller_passing))
     for kind in ("forward", "backward"):
         ax.plot([], [], **_WHIRL_STYLE[kind], label=f"{kind} whirl")
+    ax.plot([], [], "o", mfc="gold", mec="k", label="critical speed, forward mode [rad/s]")
+    ax.plot([], [], "o", mfc="none", mec="k", ms=4, label="critical speed, backward mode")
     ax.set_xlim(w[0], w[-1] * 1.04)
-    ax.set_ylim(0, 1.08 * fmax)
+    ax.set_ylim(0, fmax)
     ax.set_xlabel("LP speed omega_1 [rad/s]")
     ax.set_ylabel("natural frequency [rad/s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(title or f"Campbell diagram, bearing {ds.attrs.get('bearing', '')}", fontsize="medium")
+    ax.set_title(title or f"Campbell diagram: {ds.attrs.get('bearing_note', '')}", fontsize="small")
     if path is not None:
         path = pathlib.Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
