@@ -77,7 +77,7 @@ def _inputs(args):
     if bad:
         raise ValueError(f"--param {bad[0]!r}: expected NAME=VALUE.")
     overrides = {a.strip(): _parse_value(b.strip()) for a, _, b in pairs}
-    params = default_params(**{**(study.params if study else {}), **overrides})
+    params = default_params(**{**(study.overrides if study else {}), **overrides})
     stop = float(study.speeds[-1]) if study else 1400.0
     speeds = _parse_speeds(args.speeds) if args.speeds else np.arange(0.0, stop + 5.0, 10.0)
     return params, speeds, _bearing(args.bearing), (study.name if study else "defaults")
