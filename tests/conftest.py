@@ -17,3 +17,14 @@ COARSE_SPEEDS = np.arange(400.0, 1401.0, 20.0)
 def default_sweep_coarse():
     """The default run-up / run-down at 20 rad/s steps, dynamics only."""
     return dj.sweep(dj.default_params(), COARSE_SPEEDS, thermal=False)
+
+
+def pytest_collection_modifyitems(config, items):
+    """``slow`` tests run only when asked for (``pytest -m slow``): the default suite
+    stays within the CI budget, as pyproject.toml's marker says."""
+    if "slow" in (config.getoption("-m") or ""):
+        return
+    skip = pytest.mark.skip(reason="slow: run with -m slow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
