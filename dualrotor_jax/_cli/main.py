@@ -56,6 +56,11 @@ def _summary_lines(result) -> list[str]:
         lines.append(f"study {study.get('name', '')!r} ({study.get('mode', '')}), "
                      f"{result.attrs.get('integrated_members', '?')} dynamic member(s) integrated, "
                      f"dualrotor-jax {result.attrs.get('dualrotor_jax_version', '?')}")
+    if isinstance(result, xr.DataTree):
+        lines.append(
+            "an xarray.DataTree, one group per varied parameter: open it with dualrotor_jax.load(path) "
+            'or xr.open_datatree(path, engine="h5netcdf") (xr.open_dataset sees only the empty root)'
+        )
     for name, ds in items:
         head = f"[{name}] " if name else ""
         dims = ", ".join(f"{d}: {n}" for d, n in ds.sizes.items())

@@ -255,7 +255,7 @@ class Params(eqx.Module):
                 }
         out["allow_any_lam"] = {
             "value": self.operating.allow_any_lam,
-            "unit": "-",
+            "unit": "1",
             "symbol": "-",
             "source": "option",
             "description": "admit |lam| <= 1",

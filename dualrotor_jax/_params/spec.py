@@ -83,7 +83,9 @@ def param_field(group: str, name: str, rule: str, *, count: bool = False):
     meta = ParamMeta(
         group=group,
         name=name,
-        unit=entry["unit"],
+        # "-" in parameters.json; "1" is the unit of a dimensionless quantity for
+        # CF, UDUNITS and pint alike, and what results record.
+        unit="1" if entry["unit"] == "-" else entry["unit"],
         symbol=entry["symbol"],
         source=entry["source"],
         description=entry["description"],
@@ -127,9 +129,10 @@ def check_group(module) -> None:
         if not np.all(ok):
             bad = a[~ok] if a.ndim else a
             shown = bad.ravel()[0] if np.ndim(bad) else bad
+            unit = "" if meta.unit == "1" else f" {meta.unit}"
             raise ValueError(
-                f"{cls.__name__}.{name} ({meta.description}) = {float(shown)!r} "
-                f"{meta.unit}: must be {text}."
+                f"{cls.__name__}.{name} ({meta.description}) = {float(shown)!r}"
+                f"{unit}: must be {text}."
             )
 
 
@@ -137,7 +140,7 @@ def document_group(cls, intro: str) -> None:
     """Write a numpy-style docstring listing each field's unit, symbol and source."""
     lines = [intro.strip(), "", "Attributes", "----------"]
     for name, meta in group_meta(cls).items():
-        lines.append(f"{name} : float ({meta.unit})")
+        lines.append(f"{name} : float ({'dimensionless' if meta.unit == '1' else meta.unit})")
         lines.append(
             f"    {meta.description}. Paper symbol: {meta.symbol}. "
             f"Source: {meta.source}. Allowed: {RULES[meta.rule][1]}."

@@ -17,8 +17,9 @@ from .._engine.config import SweepConfig
 from .._params.spec import group_meta
 from .._params.batch import stack_params
 from .._params.groups import Params, default_params
-from .._engine.status import status_table
+from .._engine.status import Status, status_table
 from .._version import __version__
+from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs
 
 __all__ = ["VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs", "select_members"]
 
@@ -29,17 +30,17 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "dynamic_load": ("N", "bearing dynamic load F_b (Eq. 3)"),
     "mean_force_x": ("N", "mean bearing force on the HP rotor, x (vertical)"),
     "mean_force_y": ("N", "mean bearing force on the HP rotor, y"),
-    "stressed_rollers": ("-", "stressed roller number n_b (time mean)"),
-    "window_variation": ("-", "relative change of F_b between the record window's halves (0: periodic)"),
-    "status": ("-", "status bit field (0 = ok)"),
-    "steps_per_speed": ("-", "fixed RK4 steps integrated at each speed"),
+    "stressed_rollers": (DIMENSIONLESS, "stressed roller number n_b (time mean)"),
+    "window_variation": (DIMENSIONLESS, "relative change of F_b between the record window's halves (0: periodic)"),
+    "status": (DIMENSIONLESS, "status bit field (0 = ok)"),
+    "steps_per_speed": (DIMENSIONLESS, "fixed RK4 steps integrated at each speed"),
     "dt_settle": ("s", "step in the settle window"),
     "dt_record": ("s", "step in the record window"),
 }
 
 _COORDS = {
     "speed": ("rad/s", "LP rotor speed omega_1"),
-    "direction": ("-", "sweep direction"),
+    "direction": (None, "sweep direction"),  # a string coordinate: no units (CF)
 }
 
 
@@ -62,9 +63,12 @@ def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
     import jax
 
     calibrated = sorted(k for k, e in params.to_dict().items() if str(e["source"]).startswith("calibrated"))
+    record = parameter_record(params)
     return {
+        "Conventions": CONVENTIONS,
         "title": "dualrotor-jax run-up / run-down sweep",
-        "parameters": parameter_record(params),
+        "parameters": record,
+        **parameter_attrs(record),
         "calibrated_parameters": ", ".join(calibrated),
         "calibration_note": (
             "The rotor parameters of Eq. (1) are calibrated so that the model shows the "
@@ -112,14 +116,14 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
         units, long_name = VARIABLES[name]
         ds[name].attrs.update(units=units, long_name=long_name)
     for name, (units, long_name) in _COORDS.items():
-        ds[name].attrs.update(units=units, long_name=long_name)
+        ds[name].attrs.update(long_name=long_name, **({"units": units} if units else {}))
     ds["member"].attrs.update(long_name="batch member")
     for gname in ("rotor", "bearing", "operating", "thermal"):
         for fname, meta in group_meta(type(getattr(batch, gname))).items():
             if fname in ds.coords:
                 ds[fname].attrs.update(units=meta.unit, long_name=meta.description, source=meta.source)
     ds.attrs.update(provenance_attrs(batch, config))
-    ds["status"].attrs["flag_meanings"] = ds.attrs["status_codes"]
+    ds["status"].attrs.update(flag_attrs(Status, ds.attrs["status_codes"], "status_flag"))
     if not batched:
         ds = ds.isel(member=0, drop=True)
         ds = ds.drop_vars([c for c in ds.coords if c not in ("speed", "direction")], errors="ignore")
@@ -152,5 +156,6 @@ def select_members(ds: xr.Dataset, index, params: Params) -> xr.Dataset:
     """``ds.isel(member=index)`` with its ``parameters`` attr rewritten for the
     selected members, whose parameters (a batch) are ``params``."""
     out = ds.isel(member=[int(i) for i in np.atleast_1d(index)])
-    out.attrs = {**ds.attrs, "parameters": parameter_record(params)}  # never the caller's dict
+    record = parameter_record(params)
+    out.attrs = {**ds.attrs, "parameters": record, **parameter_attrs(record)}  # never the caller's dict
     return out

@@ -16,6 +16,7 @@ import tempfile
 import xarray as xr
 
 from .._version import __version__
+from .cf import with_conventions
 from .checkpoint import PARTIAL_SCHEMA
 
 __all__ = ["save", "load", "SCHEMA", "ResultFileError"]
@@ -37,7 +38,7 @@ def _encoding(ds: xr.Dataset) -> dict:
 
 
 def _stamp(ds: xr.Dataset) -> xr.Dataset:
-    ds = ds.copy()
+    ds = with_conventions(ds)
     ds.attrs.setdefault("dualrotor_jax_version", __version__)
     ds.attrs["dualrotor_schema"] = SCHEMA
     return ds
@@ -58,14 +59,16 @@ def check_output_path(path) -> pathlib.Path:
 def save(result, path) -> pathlib.Path:
     """Write a sweep/study ``Dataset`` (or a ``DataTree`` of them) to HDF5, atomically.
 
-    Variables are compressed (zlib, shuffle). Returns the resolved path.
+    Variables are compressed (zlib, shuffle); the CF-1.10 attributes
+    (:mod:`~dualrotor_jax._results.cf`) are brought up to date with the result's
+    ``parameters``. Returns the resolved path.
     """
     dest = check_output_path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
     os.close(fd)
     try:
         if isinstance(result, xr.DataTree):
-            tree = result.copy()
+            tree = with_conventions(result.copy())
             tree.attrs["dualrotor_schema"] = SCHEMA
             tree.attrs.setdefault("dualrotor_jax_version", __version__)
             encoding = {

@@ -28,6 +28,7 @@ from .._engine.schedule import check_physics, make_schedule
 from .._engine.x64 import float64
 from .._params.batch import pad_batch, take_members
 from .._params.groups import Params
+from .._results.cf import with_conventions
 from .._results.checkpoint import Checkpoint
 from .._results.dataset import sweep_dataset
 from .._results.files import check_output_path, save
@@ -127,7 +128,7 @@ def _assemble(study: StudyDefinition, plan: StudyPlan, members_ds: xr.Dataset):
         )
     result.attrs["integrated_members"] = plan.n_members
     result.attrs["study_digest"] = study.digest()
-    return result
+    return with_conventions(result)
 
 
 def _open_checkpoint(study: StudyDefinition, plan: StudyPlan, output, *, resume: bool, overwrite: bool):

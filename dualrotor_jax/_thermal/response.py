@@ -29,8 +29,9 @@ from .network import GS_MAX_ITERATIONS, GS_TOLERANCE, NODES, network_system, sol
 from .._params.spec import group_meta
 from .._params.groups import Params, ThermalParams, resolve_name
 from .resistances import ThermalOptions, thermal_resistances
+from .._results.cf import DIMENSIONLESS, flag_attrs, parameter_attrs
 from .._results.dataset import parameter_record, params_from_dataset
-from .._engine.status import Status
+from .._engine.status import Status, status_table
 from .._engine.x64 import float64
 
 __all__ = ["ThermalFlag", "THERMAL_VARIABLES", "thermal_response", "thermal_dataset", "thermal_flag_table", "check_thermal_method"]
@@ -80,7 +81,7 @@ THERMAL_VARIABLES: dict[str, tuple[str, str]] = {
     "R_Lo": ("K/W", "convection resistance lubricant-outer race R_Lo (Eqs. 12, 14)"),
     "R_LP": ("K/W", "convection resistance LP seat-ambient R_LP (Eqs. 12, 15)"),
     "R_HP": ("K/W", "convection resistance HP seat-ambient R_HP (Eqs. 12, 15)"),
-    "thermal_flags": ("-", "thermal validity bit field (0 = every correlation in range)"),
+    "thermal_flags": (DIMENSIONLESS, "thermal validity bit field (0 = every correlation in range)"),
 }
 
 _RESISTANCES = ("R_ri", "R_ro", "R_i", "R_o", "R_Lr", "R_Li", "R_Lo", "R_LP", "R_HP")
@@ -224,6 +225,7 @@ def _record_thermal(out: xr.Dataset, params: Params, tp: ThermalParams) -> xr.Da
         elif name in out.coords:
             out = out.drop_vars(name)
     out.attrs["parameters"] = parameter_record(dataclasses.replace(params, thermal=tp))
+    out.attrs.update(parameter_attrs(out.attrs["parameters"]))
     return out
 
 
@@ -277,14 +279,16 @@ def thermal_dataset(
     out["thermal_flags"] = (
         dims,
         np.asarray(bits, dtype=np.int32),
-        {"units": units, "long_name": long_name, "flag_meanings": thermal_flag_table(options)},
+        {"units": units, "long_name": long_name,
+         **flag_attrs(ThermalFlag, thermal_flag_table(options), "quality_flag")},
     )
     not_converged = np.where(np.asarray(converged), 0, int(Status.THERMAL_NOT_CONVERGED)).astype(np.int32)
     if "status" in ds:
         status = ds["status"].transpose(*dims).values.astype(np.int32) | not_converged
         out["status"] = (dims, status, dict(ds["status"].attrs))
     else:
-        out["status"] = (dims, not_converged, {"units": "-", "long_name": "status bit field (0 = ok)"})
+        out["status"] = (dims, not_converged, {"units": DIMENSIONLESS, "long_name": "status bit field (0 = ok)",
+                                               **flag_attrs(Status, status_table(), "status_flag")})
     out = _record_thermal(out, params, thermal)
     out.attrs.update(_solver_record(method, tolerance, max_iterations, options))
     return out
@@ -339,7 +343,7 @@ def thermal_response(
         ``heat_total`` (W); ``T_r``, ``T_i``, ``T_o``, ``T_LP``, ``T_HP``, ``T_L``
         (degC); ``R_ri``, ``R_ro``, ``R_i``, ``R_o``, ``R_Lr``, ``R_Li``, ``R_Lo``,
         ``R_LP``, ``R_HP`` (K/W); ``thermal_flags`` (bit field, meanings in its
-        ``flag_meanings`` attr). ``attrs["parameters"]`` records the thermal
+        ``flag_masks`` / ``flag_meanings`` attrs, CF). ``attrs["parameters"]`` records the thermal
         parameters used; ``attrs["thermal_solver"]`` and ``attrs["thermal_options"]``
         the solver and the modelling choices (JSON).
     """
