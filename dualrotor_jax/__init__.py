@@ -40,6 +40,7 @@ from ._analysis.jumps import find_jumps as find_jumps
 from ._analysis.jumps import jump_table as jump_table
 from ._analysis.campbell import campbell as campbell
 from ._analysis.campbell import critical_speeds as critical_speeds
+from ._analysis.jump_report import jump_frame as jump_frame
 from ._study.run import run_study as run_study
 from ._study.definition import StudyDefinition as StudyDefinition
 from ._study.definition import define_study as define_study
@@ -50,6 +51,8 @@ from ._thermal.resistances import ThermalOptions as ThermalOptions
 from ._analysis.operating_point import analyze_point as analyze_point
 from ._analysis.operating_point import classify_response as classify_response
 from ._plot.operating_point import plot_branches as plot_branches
+from ._plot.operating_point import plot_orbits as plot_orbits
+from ._plot.sweep import sweep_figure as sweep_figure
 from ._plot.operating_point import plot_response as plot_response
 from ._plot.campbell import plot_campbell as plot_campbell
 from ._plot.maps import plot_map as plot_map

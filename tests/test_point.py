@@ -240,7 +240,7 @@ def test_branches_match_the_sweep(bistable):
 def test_branch_figures(bistable, tmp_path):
     _, pt = bistable
     paths = save_point_figures(pt, tmp_path)
-    assert len(paths) == 5 and all((tmp_path / p).stat().st_size > 10_000 for p in paths)
+    assert len(paths) == 7 and all((tmp_path / p).stat().st_size > 10_000 for p in paths)
     fig = plot_branches(pt)
     assert len(fig.axes) == 10
 

@@ -4,9 +4,10 @@
 
     dualrotor run STUDY.toml [-o OUT.h5] [--plot DIR] [--force]
     dualrotor info OUT.h5
-    dualrotor plot OUT.h5 --var T_r [--var dynamic_load ...] [-o DIR]
+    dualrotor plot OUT.h5 [--var T_r --var F_b ...] [-o DIR]
     dualrotor plot OUT.h5 --map omega_up --x delta0 --y e1 --region B [-o DIR]
     dualrotor campbell [STUDY.toml] [--param NAME=VALUE ...] [--bearing open|static|VALUE] --plot DIR
+    dualrotor export OUT.h5 --csv OUT.csv
     dualrotor point --speed 675 --branch up [--plot DIR] [-o OUT.h5]
 
 ``python -m dualrotor_jax`` with no arguments runs the default study (the default
@@ -24,15 +25,17 @@ import sys
 import numpy as np
 import xarray as xr
 
-from .._analysis.jumps import find_jumps, jump_table
+from .._analysis.jump_report import format_jump_frame, jump_frame
+from .._analysis.jumps import find_jumps
 from .._engine.status import Status
-from .._plot.sweep import plot_result
+from .._plot.sweep import figure_stem, plot_result
 from .._results.files import check_output_path, load
 from .._study.executor import resolve_executor
 from .._study.study_file import default_study, read_study
 from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
 from .maps import add_map_arguments, plot_maps
+from .export import add_parser as add_export_parser
 from .point import add_parser as add_point_parser
 
 __all__ = ["main"]
@@ -81,8 +84,8 @@ def _summary_lines(result) -> list[str]:
             else:
                 lines.append(f"{head}status: all points ok")
         if "dynamic_load" in ds:
-            lines.append(f"{head}jumps of the dynamic load (rad/s, N):")
-            table = jump_table(find_jumps(ds, "dynamic_load"), skip_empty=True)
+            lines.append(f"{head}jumps of the dynamic load:")
+            table = format_jump_frame(jump_frame(find_jumps(ds, "dynamic_load"), skip_empty=True))
             lines.extend("  " + line for line in table.splitlines())
     return lines
 
@@ -94,7 +97,6 @@ def _cmd_run(args) -> int:
         raise CLIError(f"{out} exists; pass --force to overwrite it (or --resume to complete an interrupted run).")
     if args.resume and not out.exists():
         raise CLIError(f"{out}: nothing to resume.")
-    plot_vars = list(study.plot_vars) or ["dynamic_load", "amplitude_lp", "T_r"]
     progress = False if args.no_progress else None
     if args.threads is not None and args.threads < 1:
         raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
@@ -113,7 +115,7 @@ def _cmd_run(args) -> int:
     for line in _summary_lines(result):
         print(line)
     if args.plot:
-        for p in plot_result(result, plot_vars, args.plot, stem=study.name):
+        for p in plot_result(result, list(study.plot_vars), args.plot, stem=figure_stem(result, study.name)):
             print(f"plot {p}")
     if args.strict and _has_failures(result):
         return 1
@@ -136,10 +138,9 @@ def _cmd_info(args) -> int:
 def _cmd_plot(args) -> int:
     result = load(args.file)
     outdir = pathlib.Path(args.output or ".")
-    stem = pathlib.Path(args.file).stem
-    if not args.var and not args.map:
-        raise CLIError("plot: pass --var VAR or --map VAR.")
-    for p in plot_result(result, args.var, outdir, stem=stem) + plot_maps(result, args, outdir, stem):
+    stem = figure_stem(result, pathlib.Path(args.file).stem)
+    sweeps = plot_result(result, args.var, outdir, stem=stem) if args.var or not args.map else []
+    for p in sweeps + plot_maps(result, args, outdir, stem):
         print(f"plot {p}")
     return 0
 
@@ -170,13 +171,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     plot = sub.add_parser("plot", help="plot variables of a result file")
     plot.add_argument("file")
-    plot.add_argument("--var", action="append", default=[], help="variable to plot (repeatable)")
+    plot.add_argument("--var", action="append", default=[],
+                      help="variable to plot, by name or paper symbol (F_b, Q_l, n_b, ...); repeatable; "
+                           "default (without --map): the study's [plot] vars, else F_b, LP amplitude and T_r")
     add_map_arguments(plot)
     plot.add_argument("-o", "--output", metavar="DIR", help="folder for the PNG files (default: .)")
     plot.set_defaults(func=_cmd_plot)
 
     add_point_parser(sub)
     add_campbell_parser(sub)
+    add_export_parser(sub)
     return parser
 
 

@@ -1,5 +1,7 @@
 """Figures of one operating point, like the paper's Figs. 5-8, from the dataset of
-:func:`~dualrotor_jax.analyze_point`.
+:func:`~dualrotor_jax.analyze_point`: time histories, the LP, HP and relative bearing
+orbits (the last with the clearance circle, Eq. 2), Poincare sections, and spectra on
+a log amplitude scale whose line labels never overlap.
 
 Figures are built on :class:`matplotlib.figure.Figure` directly (no ``pyplot``), so
 they render with the Agg canvas and never touch the caller's backend or open a
@@ -15,10 +17,16 @@ import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["plot_response", "plot_bearing_forces", "plot_branches", "save_point_figures"]
+from .._physics.rotor import bearing_displacement
+from .._results.dataset import params_from_dataset
+from .._results.display import display_unit
+from .line_labels import place_line_labels
+
+__all__ = ["plot_response", "plot_orbits", "plot_bearing_forces", "plot_branches", "save_point_figures"]
 
 _ROTORS = {"lp": ("x1", "y1", "LP"), "hp": ("x2", "y2", "HP")}
-_UM = 1e6
+_STATE = ("x1", "y1", "theta_x", "theta_y", "x2", "y2", "phi_x", "phi_y")
+_UM, _UM_TEXT = display_unit("m")[1], display_unit("m")[0]
 
 
 def _new_figure(size) -> Figure:
@@ -54,7 +62,7 @@ def _title(ds: xr.Dataset) -> str:
 def _time_history(ax, ds, name, revolutions, color="C0"):
     d = _span(ds, revolutions)
     v = d[name]
-    scale, unit = (_UM, "um") if v.attrs["units"] == "m" else (1.0, v.attrs["units"])
+    unit, scale = display_unit(v.attrs["units"])
     ax.plot(d["time"].values, v.values * scale, lw=0.7, color=color)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"{name} ({unit})")
@@ -65,10 +73,28 @@ def _orbit(ax, ds, rotor, revolutions):
     x, y, label = _ROTORS[rotor]
     d = _span(ds, revolutions)
     ax.plot(d[y].values * _UM, d[x].values * _UM, lw=0.5)
-    ax.set_xlabel(f"{y} (um)")
-    ax.set_ylabel(f"{x} (um)")
+    ax.set_xlabel(f"{y} ({_UM_TEXT})")
+    ax.set_ylabel(f"{x} ({_UM_TEXT})")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title(f"{label} orbit", fontsize="small")
+
+
+def _relative_orbit(ax, ds, revolutions):
+    """The LP journal against the HP seat at the bearing, ``(X, Y)`` of Eq. (2), and
+    the clearance circle ``|(X, Y)| = delta0``: outside it rollers are loaded."""
+    d = _span(ds, revolutions)
+    params = params_from_dataset(ds)
+    X, Y = bearing_displacement(np.stack([d[n].values for n in _STATE]), params.rotor)
+    delta0 = float(params.bearing.delta0)
+    ring = np.linspace(0.0, 2 * np.pi, 361)
+    ax.plot(np.asarray(Y) * _UM, np.asarray(X) * _UM, lw=0.5, color="C2")
+    ax.plot(delta0 * np.sin(ring) * _UM, delta0 * np.cos(ring) * _UM, "k--", lw=0.8,
+            label=f"clearance delta0 = {delta0 * _UM:g} {_UM_TEXT}")
+    ax.set_xlabel(f"Y (horizontal, {_UM_TEXT})")
+    ax.set_ylabel(f"X (vertical, {_UM_TEXT})")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("relative orbit at the bearing (LP journal - HP seat)", fontsize="small")
+    ax.legend(fontsize="x-small", loc="upper right")
 
 
 def _poincare(ax, ds, rotor):
@@ -82,8 +108,8 @@ def _poincare(ax, ds, rotor):
         if var in ds:
             pts = ds[var]
             ax.scatter(pts.sel(dof=y).values * _UM, pts.sel(dof=x).values * _UM, label=text, **style)
-    ax.set_xlabel(f"{y} (um)")
-    ax.set_ylabel(f"{x} (um)")
+    ax.set_xlabel(f"{y} ({_UM_TEXT})")
+    ax.set_ylabel(f"{x} ({_UM_TEXT})")
     ax.set_title(
         f"{label} Poincare section ({int(ds['poincare_points_lp'])} / {int(ds['poincare_points_hp'])} "
         "points per LP / HP rev.)",
@@ -93,6 +119,9 @@ def _poincare(ax, ds, rotor):
 
 
 def _spectrum(ax, ds, name, n_labels=8):
+    """The amplitude spectrum of ``name`` on a log scale (five decades below its
+    largest line), the ``n_labels`` strongest identified lines marked; returns the
+    labels for :func:`~.line_labels.place_line_labels`."""
     spec = ds[f"spectrum_{name}"]
     lines = ds["line_frequency"].values
     finite = np.isfinite(lines)
@@ -101,18 +130,21 @@ def _spectrum(ax, ds, name, n_labels=8):
     f_top = max(3.2 * f_H, 1.1 * np.max(shown, initial=0.0))
     f = ds["frequency"].values
     keep = f <= f_top
-    scale, unit = (_UM, "um") if spec.attrs["units"] == "m" else (1.0, spec.attrs["units"])
-    ax.plot(f[keep], spec.values[keep] * scale, lw=0.8)
+    unit, scale = display_unit(spec.attrs["units"])
+    values = spec.values[keep] * scale
+    ax.plot(f[keep], values, lw=0.8)
     amps = ds[f"line_amplitude_{name}"].values * scale
     labels = ds["line_label"].values
-    order = [k for k in np.argsort(-np.nan_to_num(amps)) if finite[k] and lines[k] <= f_top][:n_labels]
-    for k in order:
-        ax.annotate(str(labels[k]), (lines[k], amps[k]), textcoords="offset points", xytext=(0, 4),
-                    ha="center", fontsize="x-small")
+    order = [k for k in np.argsort(-np.nan_to_num(amps)) if finite[k] and lines[k] <= f_top and amps[k] > 0][:n_labels]
+    ax.set_yscale("log")
+    top = max(np.nanmax(values, initial=0.0), np.nanmax(amps[order], initial=0.0))
+    if top > 0:
+        ax.set_ylim(top * 1e-5, top * 40)  # headroom for the labels
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(f"amplitude of {name} ({unit})")
     ax.set_title(f"spectrum of {name} (f_L = {float(ds.attrs['f_L_Hz']):.2f} Hz, "
                  f"f_H = {float(ds.attrs['f_H_Hz']):.2f} Hz)", fontsize="small")
+    return [(ax, float(lines[k]), float(amps[k]), str(labels[k])) for k in order]
 
 
 def plot_response(ds: xr.Dataset, *, branch: str | None = None, rotor: str = "lp",
@@ -130,7 +162,23 @@ def plot_response(ds: xr.Dataset, *, branch: str | None = None, rotor: str = "lp
     _time_history(fig.add_subplot(gs[0, 1]), ds, y, revolutions)
     _orbit(fig.add_subplot(gs[0, 2]), ds, rotor, revolutions)
     _poincare(fig.add_subplot(gs[1, 0]), ds, rotor)
-    _spectrum(fig.add_subplot(gs[1, 1:]), ds, x)
+    labels = _spectrum(fig.add_subplot(gs[1, 1:]), ds, x)
+    fig.suptitle(_title(ds))
+    place_line_labels(fig, labels)
+    return fig
+
+
+def plot_orbits(ds: xr.Dataset, *, branch: str | None = None, revolutions: float | None = 30) -> Figure:
+    """The LP, HP and relative bearing orbits (with the clearance circle) over
+    ``revolutions`` LP revolutions, and the Poincare sections of both rotors."""
+    ds = _one_branch(ds, branch)
+    fig = _new_figure((14, 8.5))
+    gs = fig.add_gridspec(2, 6)
+    _orbit(fig.add_subplot(gs[0, 0:2]), ds, "lp", revolutions)
+    _orbit(fig.add_subplot(gs[0, 2:4]), ds, "hp", revolutions)
+    _relative_orbit(fig.add_subplot(gs[0, 4:6]), ds, revolutions)
+    _poincare(fig.add_subplot(gs[1, 0:3]), ds, "lp")
+    _poincare(fig.add_subplot(gs[1, 3:6]), ds, "hp")
     fig.suptitle(_title(ds))
     return fig
 
@@ -157,30 +205,33 @@ def plot_branches(ds: xr.Dataset, *, rotor: str = "lp", revolutions: float | Non
     branches = [str(b) for b in ds["branch"].values]
     fig = _new_figure((20, 3.8 * len(branches)))
     axs = fig.subplots(len(branches), 5, squeeze=False, sharex="col")
+    labels = []
     for row, b in zip(axs, branches):
         d = ds.sel(branch=b)
         _time_history(row[0], d, x, revolutions)
         _orbit(row[1], d, rotor, revolutions)
         _poincare(row[2], d, rotor)
-        _spectrum(row[3], d, x)
+        labels += _spectrum(row[3], d, x)
         _time_history(row[4], d, "Fx", revolutions, color="C1")
         row[0].set_title(
-            f"{b}: {str(d['response_type'].values)}, LP {float(d['amplitude_lp']) * _UM:.2f} um, "
-            f"HP {float(d['amplitude_hp']) * _UM:.2f} um RMS, F_b {float(d['dynamic_load']):.0f} N",
+            f"{b}: {str(d['response_type'].values)}, LP {float(d['amplitude_lp']) * _UM:.2f} {_UM_TEXT}, "
+            f"HP {float(d['amplitude_hp']) * _UM:.2f} {_UM_TEXT} RMS, F_b {float(d['dynamic_load']):.0f} N",
             fontsize="small",
         )
-    for k in (0, 4):  # shared value scales make the branches comparable
+    for k in (0, 3, 4):  # shared value scales make the branches comparable
         lo = min(a.get_ylim()[0] for a in axs[:, k])
         hi = max(a.get_ylim()[1] for a in axs[:, k])
         for a in axs[:, k]:
             a.set_ylim(lo, hi)
     fig.suptitle(f"omega_1 = {float(ds['speed']):g} rad/s: run-up vs run-down")
+    place_line_labels(fig, labels)
     return fig
 
 
 def save_point_figures(ds: xr.Dataset, directory, *, rotor: str = "lp", dpi: int = 120) -> list[str]:
-    """Write the response and force figures of each branch (and the branch comparison
-    where the dataset holds both) as PNG files in ``directory``; returns the paths."""
+    """Write the response, orbit and force figures of each branch (and the branch
+    comparison where the dataset holds both) as PNG files in ``directory``; returns
+    the paths."""
     os.makedirs(directory, exist_ok=True)
     speed = f"{float(ds['speed']):g}"
     branches = [str(b) for b in ds["branch"].values.reshape(-1)]
@@ -193,6 +244,7 @@ def save_point_figures(ds: xr.Dataset, directory, *, rotor: str = "lp", dpi: int
 
     for b in branches:
         save(plot_response(ds, branch=b, rotor=rotor), f"point_{speed}_{b}_response.png")
+        save(plot_orbits(ds, branch=b), f"point_{speed}_{b}_orbits.png")
         save(plot_bearing_forces(ds, branch=b), f"point_{speed}_{b}_forces.png")
     if "branch" in ds.dims:
         save(plot_branches(ds, rotor=rotor), f"point_{speed}_branches.png")

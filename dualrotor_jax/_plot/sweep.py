@@ -1,86 +1,168 @@
-"""Figures of sweeps and studies: run-up solid, run-down dotted, one colour per
-grid value, axis labels with units taken from the data's attrs."""
+"""Figures of sweeps and studies: run-up solid, run-down dotted, one colour per grid
+value, axis labels in display units (µm, °C) taken from the data's attrs.
+
+Figures are :class:`matplotlib.figure.Figure` objects built without ``pyplot``, so
+nothing here changes the caller's backend: in Jupyter (``%matplotlib inline``) a
+returned figure shows inline; :func:`plot_sweep` and :func:`plot_result` write PNGs.
+Bit fields (``status``, ``thermal_flags``: CF flag variables with ``flag_masks``) are
+drawn as categories, one row per bit, never as a line of float codes.
+"""
 
 from __future__ import annotations
 
 import itertools
+import json
 import pathlib
 
 import numpy as np
 import xarray as xr
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-__all__ = ["plot_sweep", "plot_result"]
+from .._results.display import DEFAULT_PLOT_VARIABLES, display_unit, resolve_variable
 
-# Display units: SI inside, the field's habits on the axes.
-_DISPLAY = {"m": ("um", 1e6), "m^2/s": ("mm^2/s", 1e6)}
+__all__ = ["sweep_figure", "plot_sweep", "plot_result", "figure_path", "figure_stem", "recorded_plot_variables"]
 
 
 def _label(da: xr.DataArray, name: str) -> tuple[str, float]:
-    units = da.attrs.get("units", "")
-    shown, scale = _DISPLAY.get(units, (units, 1.0))
+    shown, scale = display_unit(da.attrs.get("units"))
     long_name = da.attrs.get("long_name", name)
-    return (f"{long_name} [{shown}]" if shown and shown != "-" else long_name), scale
+    return (f"{long_name} [{shown}]" if shown else long_name), scale
 
 
 def _value_text(ds: xr.Dataset, dim: str, value) -> str:
-    units = ds[dim].attrs.get("units", "")
-    shown, scale = _DISPLAY.get(units, (units, 1.0))
-    v = float(value) * scale
-    text = f"{v:g}"
-    return f"{dim} = {text} {shown}".rstrip() if shown not in ("", "-") else f"{dim} = {text}"
+    shown, scale = display_unit(ds[dim].attrs.get("units"))
+    text = f"{float(value) * scale:g}"
+    return f"{dim} = {text} {shown}" if shown else f"{dim} = {text}"
 
 
-def plot_sweep(ds: xr.Dataset, var: str, path, *, title: str | None = None) -> pathlib.Path:
-    """One figure of ``var`` against LP speed: run-up solid, run-down dotted, one
-    colour per combination of the other dims. Writes a PNG to ``path``."""
-    import matplotlib
+def _plottable(ds: xr.Dataset) -> list[str]:
+    return [v for v in ds.data_vars if {"speed", "direction"} <= set(ds[v].dims)]
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    if var not in ds.data_vars:
-        known = ", ".join(sorted(v for v in ds.data_vars if {"speed", "direction"} <= set(ds[v].dims)))
-        raise ValueError(f"no variable {var!r} in this result; plottable: {known}.")
-    da = ds[var]
-    if not {"speed", "direction"} <= set(da.dims):
-        raise ValueError(f"{var!r} is not a function of speed and direction.")
+def _combos(ds: xr.Dataset, da: xr.DataArray):
+    """``[(label, selection)]``: one curve per combination of the grid dims."""
     other = [d for d in da.dims if d not in ("speed", "direction")]
-    ylabel, scale = _label(da, var)
-    xlabel, _ = _label(ds["speed"], "speed")
-    fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
-    combos = list(itertools.product(*[range(da.sizes[d]) for d in other])) or [()]
-    colours = plt.cm.viridis(np.linspace(0, 0.9, len(combos))) if len(combos) > 1 else ["tab:red"]
-    for combo, colour in zip(combos, colours):
+    out = []
+    for combo in itertools.product(*[range(da.sizes[d]) for d in other]):
         sel = dict(zip(other, combo))
+        label = ", ".join(_value_text(ds, d, ds[d].values[i]) if d in ds.coords else f"{d} {i}" for d, i in sel.items())
+        out.append((label, sel))
+    return out
+
+
+def _colours(n: int):
+    from matplotlib import colormaps
+
+    return colormaps["viridis"](np.linspace(0, 0.9, n)) if n > 1 else ["tab:red"]
+
+
+def _curves(ax, ds, da, scale) -> int:
+    combos = _combos(ds, da)
+    for (label, sel), colour in zip(combos, _colours(len(combos))):
         line = da.isel(sel)
-        label = ", ".join(_value_text(ds, d, ds[d].values[i]) for d, i in sel.items())
         ax.plot(ds.speed, line.sel(direction="up") * scale, "-", color=colour, lw=1.5,
                 label=(label + " (up)") if label else "run-up")
         ax.plot(ds.speed, line.sel(direction="down") * scale, ":", color=colour, lw=1.8,
                 label=(label + " (down)") if label else "run-down")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
+    return len(combos)
+
+
+def _bit_rows(ax, ds, da) -> int:
+    """A bit field as categories: row 0 "ok" (value 0), then one row per flag bit;
+    a marker where a (grid point, direction) has that bit set at that speed."""
+    masks = [int(m) for m in np.atleast_1d(da.attrs["flag_masks"])]
+    words = da.attrs.get("flag_meanings", "").split() or [f"bit {m}" for m in masks]
+    combos = _combos(ds, da)
+    offsets = np.linspace(-0.25, 0.25, 2 * len(combos)) if len(combos) > 1 else np.array([-0.1, 0.1])
+    speed = ds.speed.values
+    k = 0
+    for (label, sel), colour in zip(combos, _colours(len(combos))):
+        for direction, marker in (("up", "o"), ("down", "s")):
+            v = da.isel(sel).sel(direction=direction).values.astype(np.int64)
+            rows = [(0, v == 0)] + [(j + 1, (v & m) != 0) for j, m in enumerate(masks)]
+            ys = np.concatenate([np.full(int(hit.sum()), row + offsets[k]) for row, hit in rows])
+            xs = np.concatenate([speed[hit] for _, hit in rows])
+            face = colour if direction == "up" else "none"
+            text = (f"{label} ({direction})" if label else f"run-{direction}")
+            ax.scatter(xs, ys, marker=marker, s=16, facecolors=face, edgecolors=colour, label=text)
+            k += 1
+    ax.set_yticks(range(len(masks) + 1), ["ok"] + words)
+    ax.set_ylim(-0.6, len(masks) + 0.6)
+    return len(combos)
+
+
+def sweep_figure(ds: xr.Dataset, var: str, *, title: str | None = None) -> Figure:
+    """One figure of ``var`` (a variable name or a paper symbol such as ``F_b``)
+    against LP speed: run-up solid, run-down dotted, one colour per combination of
+    the other dims; a bit field as one row of markers per bit."""
+    var = resolve_variable(var, _plottable(ds))
+    da = ds[var]
+    fig = Figure(figsize=(8, 4.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    if "flag_masks" in da.attrs:
+        n = _bit_rows(ax, ds, da)
+        ax.set_ylabel(da.attrs.get("long_name", var))
+    else:
+        ylabel, scale = _label(da, var)
+        n = _curves(ax, ds, da, scale)
+        ax.set_ylabel(ylabel)
+    ax.set_xlabel(_label(ds["speed"], "speed")[0])
     ax.grid(alpha=0.3)
     ax.set_title(title or ds.attrs.get("title", ""))
-    ax.legend(fontsize=7, ncol=2 if len(combos) > 2 else 1)
+    ax.legend(fontsize=7, ncol=2 if n > 2 else 1)
+    return fig
+
+
+def plot_sweep(ds: xr.Dataset, var: str, path, *, title: str | None = None, dpi: int = 120) -> pathlib.Path:
+    """:func:`sweep_figure` written to ``path`` (PNG)."""
     path = pathlib.Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    sweep_figure(ds, var, title=title).savefig(path, dpi=dpi)
     return path
 
 
-def plot_result(result, variables, outdir, *, stem: str = "") -> list[pathlib.Path]:
-    """Figures of several variables of a Dataset or of each dataset of a DataTree."""
+def _study(result) -> dict:
+    try:
+        return json.loads(result.attrs.get("study", "") or "{}")
+    except ValueError:
+        return {}
+
+
+def recorded_plot_variables(result) -> list[str]:
+    """The variables a result's study file asked for (``[plot] vars``, recorded in
+    ``attrs["study"]``), else the paper's defaults (F_b, LP amplitude, T_r)."""
+    return list(_study(result).get("plot_vars") or DEFAULT_PLOT_VARIABLES)
+
+
+def figure_stem(result, fallback: str = "") -> str:
+    """The stem of a result's figure files: its study's name, else ``fallback``."""
+    return str(_study(result).get("name") or fallback)
+
+
+def figure_path(outdir, stem: str, group: str, var: str) -> pathlib.Path:
+    """The one naming rule of figure files: ``<stem>_<group>_<variable>.png`` (empty
+    parts left out), ``var`` the variable's name (never a symbol or an alias)."""
+    return pathlib.Path(outdir) / ("_".join(p for p in (stem, group, var) if p) + ".png")
+
+
+def plot_result(result, variables=None, outdir=".", *, stem: str | None = None) -> list[pathlib.Path]:
+    """Figures of ``variables`` (names or paper symbols; default
+    :func:`recorded_plot_variables`) of a Dataset, or of each dataset of a DataTree,
+    written into ``outdir`` under :func:`figure_path`. ``stem`` defaults to
+    :func:`figure_stem`. Unknown variables are refused before any file is written."""
     outdir = pathlib.Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    paths = []
+    stem = figure_stem(result) if stem is None else stem
+    variables = recorded_plot_variables(result) if not variables else list(variables)
     if isinstance(result, xr.DataTree):
         items = [(node.name, node.to_dataset()) for node in result.children.values()]
     else:
         items = [("", result)]
+    jobs = []
     for name, ds in items:
         for var in variables:
-            parts = [p for p in (stem, name, var) if p]
+            var = resolve_variable(var, _plottable(ds))
             title = f"{stem} {name}: {var}".strip() if name else f"{stem} {var}".strip()
-            paths.append(plot_sweep(ds, var, outdir / ("_".join(parts) + ".png"), title=title))
-    return paths
+            jobs.append((ds, var, figure_path(outdir, stem, name, var), title))
+    outdir.mkdir(parents=True, exist_ok=True)
+    return [plot_sweep(ds, var, path, title=title) for ds, var, path, title in jobs]
