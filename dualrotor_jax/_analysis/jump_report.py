@@ -14,11 +14,15 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
 
 from .._results.display import display_unit
+
+if TYPE_CHECKING:
+    import pandas
 
 __all__ = ["jump_frame", "format_jump_frame", "JUMP_COLUMNS"]
 
@@ -41,7 +45,7 @@ def _grid_coords(jumps: xr.Dataset, grid_dims: list[str]) -> list[str]:
     ]
 
 
-def jump_frame(jumps: xr.Dataset, *, skip_empty: bool = False):
+def jump_frame(jumps: xr.Dataset, *, skip_empty: bool = False) -> "pandas.DataFrame":
     """A :class:`pandas.DataFrame` of a ``find_jumps`` result in display units: the
     grid coordinates, ``region``, the jump speeds and interval (rad/s) and the jump
     amplitudes (the analysed variable's display unit); NaN where a value is absent.

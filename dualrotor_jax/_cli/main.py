@@ -37,6 +37,7 @@ from .campbell import add_parser as add_campbell_parser
 from .maps import add_map_arguments, plot_maps
 from .export import add_parser as add_export_parser
 from .point import add_parser as add_point_parser
+from .point import parse_speeds
 
 __all__ = ["main"]
 
@@ -92,6 +93,8 @@ def _summary_lines(result) -> list[str]:
 
 def _cmd_run(args) -> int:
     study = read_study(args.study) if args.study else default_study()
+    if args.speeds is not None:  # a quick look at a study on a few speeds
+        study = study.replace(speeds=parse_speeds(args.speeds))
     out = check_output_path(pathlib.Path(args.output or f"{study.name}.h5"))
     if out.exists() and not (args.force or args.resume):
         raise CLIError(f"{out} exists; pass --force to overwrite it (or --resume to complete an interrupted run).")
@@ -152,9 +155,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a study file (or the default study)")
-    run.add_argument("study", nargs="?", help="study TOML file (default: the default run-up / run-down)")
+    run.add_argument("study", nargs="?", help="study TOML file, or the name of a study shipped with the package (default, paper, fig09_dynamic_load, ...); default: the default run-up / run-down")
     run.add_argument("-o", "--output", help="output HDF5 file (default: <study name>.h5)")
     run.add_argument("--plot", metavar="DIR", help="also write PNG figures into DIR")
+    run.add_argument("--speeds", metavar="START:STOP:STEP", help="run the study over these LP speeds (rad/s, STOP included) instead of its own")
     run.add_argument("--force", action="store_true", help="overwrite an existing output file")
     run.add_argument("--resume", action="store_true", help="complete an interrupted run from its output file")
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")

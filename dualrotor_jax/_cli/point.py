@@ -21,7 +21,7 @@ from .._params.groups import default_params
 from .._plot.operating_point import save_point_figures
 from .._results.files import check_output_path, save
 
-__all__ = ["add_parser", "run_point", "point_summary"]
+__all__ = ["add_parser", "run_point", "point_summary", "parse_speeds"]
 
 _UM = 1e6
 
@@ -76,7 +76,7 @@ def _parse_params(items):
     return default_params(**overrides)
 
 
-def _parse_speeds(text):
+def parse_speeds(text):
     if text is None:
         return None
     parts = text.split(":")
@@ -142,7 +142,7 @@ def run_point(args) -> int:
         if args.output:
             check_output_path(args.output)  # before the run, not after it
         params = _parse_params(args.param)
-        speeds = _parse_speeds(args.speeds)
+        speeds = parse_speeds(args.speeds)
         ds = analyze_point(params, args.speed, branch=args.branch, speeds=speeds,
                            revolutions=args.revolutions, duration=args.duration)
     except (ValueError, TypeError) as exc:

@@ -98,7 +98,7 @@ def _hertz_power_jvp(primals, tangents):
     return x * root, HERTZ_EXPONENT * root * dx
 
 
-def hertz_contact(delta, active=True):
+def hertz_contact(delta, active=True) -> tuple[jax.Array, jax.Array]:
     """``delta^(10/9) H(delta)`` (m^(10/9)), safe at ``delta <= 0``, and the contact mask.
 
     Zero, with zero gradient, where the roller is out of contact or inactive; the
@@ -111,7 +111,7 @@ def hertz_contact(delta, active=True):
     return jnp.where(contact, hertz_power(safe), 0.0), contact
 
 
-def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry):
+def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry) -> tuple[jax.Array, jax.Array, jax.Array]:
     """Bearing restoring force, Eq. (2).
 
     Parameters

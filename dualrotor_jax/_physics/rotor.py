@@ -35,7 +35,7 @@ N_DOF = 8
 N_STATE = 2 * N_DOF
 
 
-def cage_speed(omega1, omega2, r_i, r_o):
+def cage_speed(omega1, omega2, r_i, r_o) -> jax.Array:
     """Cage speed ``omega_c = (omega1 r_i + omega2 r_o) / (r_i + r_o)`` (rad/s), Eq. (2)."""
     return (omega1 * r_i + omega2 * r_o) / (r_i + r_o)
 
@@ -151,7 +151,7 @@ def rotor_rhs(t, y, case: SpeedCase):
     return jnp.concatenate([v, accel]), Fx, Fy, n_contact
 
 
-def rotor_vector_field(t, y, case: SpeedCase):
+def rotor_vector_field(t, y, case: SpeedCase) -> jax.Array:
     """``dy/dt = f(t, y, args)`` of Eq. (1) in diffrax's convention (shape ``(16, *batch)``)."""
     return rotor_rhs(t, y, case)[0]
 
@@ -162,7 +162,7 @@ def _generalised_inertia(rotor):
     )
 
 
-def gravity_equilibrium(params: Params, n_max: int, *, iterations: int = 60):
+def gravity_equilibrium(params: Params, n_max: int, *, iterations: int = 60) -> tuple[jax.Array, jax.Array]:
     """Static equilibrium under gravity at rest (omega = 0, no unbalance force).
 
     Solves ``K q + F_bearing(q) = F_gravity`` (Eq. 1 with all time derivatives

@@ -98,7 +98,7 @@ def _root(path: pathlib.Path) -> tuple[dict, bool]:
         return attrs, any(isinstance(v, h5py.Group) for v in f.values())
 
 
-def load(path):
+def load(path) -> xr.Dataset | xr.DataTree:
     """Read a result written by :func:`save`: a ``Dataset``, or a ``DataTree`` for a
     one-at-a-time study. Refuses missing, empty, truncated and foreign files."""
     p = pathlib.Path(path).expanduser()

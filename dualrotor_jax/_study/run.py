@@ -160,7 +160,7 @@ def run_study(
     overwrite: bool = False,
     executor=None,
     threads: int | None = None,
-):
+) -> xr.Dataset | xr.DataTree:
     """Run a whole parametric study in one call.
 
     ``run_study(grid, speeds, ...)`` defines the study from Python arguments;

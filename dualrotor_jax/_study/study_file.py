@@ -39,6 +39,7 @@ from .._params.units import to_unit
 from .._thermal.response import check_thermal_method
 from .axes import MODES, build_axes
 from .definition import GridPointError, StudyDefinition, define_study
+from .shipped import shipped_studies, shipped_study
 
 __all__ = ["StudyDefinition", "StudyFileError", "read_study", "parse_study", "default_study"]
 
@@ -176,10 +177,13 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
 
 
 def read_study(path) -> StudyDefinition:
-    """Read and validate a study file."""
+    """Read and validate a study file: a path, or the bare name of a study shipped
+    with the package (``"default"``, ``"paper.toml"``: :mod:`.shipped`)."""
     p = pathlib.Path(path)
     if not p.is_file():
-        raise StudyFileError(f"{path}: no such study file.")
+        p = shipped_study(path) or p
+    if not p.is_file():
+        raise StudyFileError(f"{path}: no such study file (shipped studies: {', '.join(shipped_studies())}).")
     try:
         raw = tomllib.loads(p.read_text())
     except tomllib.TOMLDecodeError as exc:

@@ -8,6 +8,8 @@ evaluated on it by :mod:`dualrotor_jax._thermal`.
 
 from __future__ import annotations
 
+import xarray as xr
+
 from .._engine.batched import integrate_batch
 from .._engine.config import SweepConfig
 from .._engine.schedule import check_physics, check_speeds, make_schedule
@@ -20,7 +22,9 @@ __all__ = ["sweep"]
 
 
 @float64
-def sweep(params, speeds, *, config: SweepConfig | None = None, thermal: bool = True, threads: int | None = None):
+def sweep(
+    params, speeds, *, config: SweepConfig | None = None, thermal: bool = True, threads: int | None = None
+) -> xr.Dataset:
     """Run-up over ``speeds``, then run-down from the run-up's end state.
 
     Parameters
