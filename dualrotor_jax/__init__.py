@@ -7,6 +7,8 @@ NumPy/xarray float64 results, leaving the caller's JAX session as it was (see
 ``dualrotor_jax._x64``).
 """
 
+import logging as _logging
+
 from ._version import __version__ as __version__
 
 from ._physics.bearing import RollerGeometry as RollerGeometry
@@ -56,3 +58,7 @@ from ._plot.sweep import sweep_figure as sweep_figure
 from ._plot.operating_point import plot_response as plot_response
 from ._plot.campbell import plot_campbell as plot_campbell
 from ._plot.maps import plot_map as plot_map
+
+# Silent unless the application configures logging (``logging.basicConfig(level=logging.INFO)``
+# shows what ran, how long it took and where files went; ``dualrotor -v`` does it).
+_logging.getLogger("dualrotor_jax").addHandler(_logging.NullHandler())

@@ -18,7 +18,9 @@ run-up / run-down) into ``defaults.h5``. Every input problem is reported as one
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import logging
 import pathlib
 import sys
 
@@ -100,7 +102,7 @@ def _cmd_run(args) -> int:
         raise CLIError(f"{out} exists; pass --force to overwrite it (or --resume to complete an interrupted run).")
     if args.resume and not out.exists():
         raise CLIError(f"{out}: nothing to resume.")
-    progress = False if args.no_progress else None
+    progress = sys.stderr.isatty() and not (args.no_progress or args.quiet)
     if args.threads is not None and args.threads < 1:
         raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
     executor = None
@@ -115,7 +117,7 @@ def _cmd_run(args) -> int:
         if executor is not None:
             executor.close()
     print(f"wrote {out}")
-    for line in _summary_lines(result):
+    for line in [] if args.quiet else _summary_lines(result):
         print(line)
     if args.plot:
         for p in plot_result(result, list(study.plot_vars), args.plot, stem=figure_stem(result, study.name)):
@@ -185,14 +187,40 @@ def build_parser() -> argparse.ArgumentParser:
     add_point_parser(sub)
     add_campbell_parser(sub)
     add_export_parser(sub)
+    for command in sub.choices.values():
+        loud = command.add_mutually_exclusive_group()
+        loud.add_argument("-q", "--quiet", action="store_true", help="no progress bars and no summary")
+        loud.add_argument("-v", "--verbose", action="count", default=0,
+                          help="log what runs and how long it takes (-vv: per chunk)")
     return parser
+
+
+@contextlib.contextmanager
+def _logging_for(args):
+    """With ``--verbose``, the package's log lines (INFO; DEBUG with -vv) on stderr."""
+    level = {0: None, 1: logging.INFO}.get(getattr(args, "verbose", 0), logging.DEBUG)
+    logger = logging.getLogger("dualrotor_jax")
+    if level is None:
+        yield
+        return
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("dualrotor: %(message)s"))
+    before = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(before)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with _logging_for(args):
+            return int(args.func(args) or 0)
     except (CLIError, ValueError, TypeError, OSError) as exc:
         print(f"dualrotor: error: {exc}", file=sys.stderr)
         return 2

@@ -18,6 +18,7 @@ import numpy as np
 from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
+from . import progress
 from .continuation import SPEED_OUTPUTS, member_sweep
 
 __all__ = ["integrate_batch", "default_threads", "MEMBERS_LAST_FROM"]
@@ -30,13 +31,17 @@ TRACE_COUNT = 0
 EXECUTION_COUNT = 0
 
 
-def _integrate_program(params: Params, schedule, n_max: int, amplitude_bound: float, layout: str):
+def _integrate_program(params: Params, schedule, n_max: int, amplitude_bound: float, layout: str,
+                       reports: bool = False):
+    # ``reports`` is static: a program with progress callbacks is traced and cached
+    # apart from the one without (which stays exactly the program it always was)
     global TRACE_COUNT
     TRACE_COUNT += 1
-    if layout == "vmap":  # members first: one member's ODE, vmapped
-        return jax.vmap(lambda p: member_sweep(p, schedule, n_max, amplitude_bound))(params)
-    out = member_sweep(params, schedule, n_max, amplitude_bound)  # (2, speeds, members)
-    return tuple(jnp.moveaxis(v, -1, 0) for v in out)
+    with progress.tracing_reports(reports):
+        if layout == "vmap":  # members first: one member's ODE, vmapped
+            return jax.vmap(lambda p: member_sweep(p, schedule, n_max, amplitude_bound))(params)
+        out = member_sweep(params, schedule, n_max, amplitude_bound)  # (2, speeds, members)
+        return tuple(jnp.moveaxis(v, -1, 0) for v in out)
 
 
 #: Batches with fewer members than this are integrated as a ``vmap`` of one member's
@@ -92,8 +97,10 @@ def default_threads() -> int:
 
 def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str):
     """The compiled batched sweep for a shard's shape, compiled once per shape
-    (and backend) and shared by the threads."""
+    (and backend) and shared by the threads; with per-speed progress callbacks
+    where a reporter is installed (:mod:`.progress`), a program of its own."""
     backend = jax.default_backend()
+    reports = progress.reports_wanted()
     key = (
         jax.tree.structure(shard),
         tuple((np.shape(x), np.asarray(x).dtype.str) for x in jax.tree.leaves(shard)),
@@ -102,12 +109,16 @@ def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, la
         amplitude_bound,
         backend,
         layout,
+        reports,
     )
     compiled = _COMPILED.get(key)
     if compiled is None:
         options = CPU_COMPILER_OPTIONS if backend == "cpu" else None
-        fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout"), compiler_options=options)
-        compiled = fn.lower(shard, sched, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout).compile()
+        fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout", "reports"),
+                     compiler_options=options)
+        with progress.compiling():
+            lowered = fn.lower(shard, sched, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout, reports=reports)
+            compiled = lowered.compile()
         _COMPILED[key] = compiled
     return compiled
 
@@ -173,8 +184,19 @@ def integrate_batch(
     n = 1 if layout == "vmap" else max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // largest))
     shards = _shards(batch, n)
     compiled = _compiled_sweep(shards[0], sched, n_max, float(config.amplitude_bound), layout)
+    with progress.chunk_weight(size if layout == "vmap" else len(shards)):
+        outs = _execute(compiled, shards, sched, threads)
+    return {
+        name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
+        for k, name in enumerate(SPEED_OUTPUTS)
+    }
+
+
+def _execute(compiled, shards, sched, threads: int) -> list:
+    """Run the compiled sweep on every shard: one after another, or concurrently
+    from ``threads`` threads."""
     if len(shards) == 1 or threads == 1:
-        outs = [compiled(shard, sched) for shard in shards]
+        return [jax.block_until_ready(compiled(shard, sched)) for shard in shards]
     else:  # the executions run concurrently: XLA releases the GIL
         x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
 
@@ -183,8 +205,4 @@ def integrate_batch(
                 return jax.block_until_ready(compiled(shard, sched))
 
         with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
-            outs = list(pool.map(run, shards))
-    return {
-        name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
-        for k, name in enumerate(SPEED_OUTPUTS)
-    }
+            return list(pool.map(run, shards))

@@ -33,6 +33,7 @@ import jax.numpy as jnp
 from .._params.groups import Params
 from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case
 from .rk4 import RK4
+from .progress import speed_done
 from .status import Status
 
 __all__ = [
@@ -182,7 +183,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         )
         status = status | new
         steps = jnp.broadcast_to(steps_s + steps_r, status.shape)
-        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, steps)
+        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, speed_done(steps))
         return (y, phase, status), out
 
     return step

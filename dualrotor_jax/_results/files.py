@@ -9,6 +9,7 @@ clear message.
 
 from __future__ import annotations
 
+import logging
 import os
 import pathlib
 import tempfile
@@ -23,6 +24,9 @@ __all__ = ["save", "load", "SCHEMA", "ResultFileError"]
 
 #: Version of the layout of result files (attrs, dims, variable names).
 SCHEMA = "dualrotor-jax/1"
+
+
+LOG = logging.getLogger(__name__)
 
 
 class ResultFileError(ValueError):
@@ -86,6 +90,7 @@ def save(result, path) -> pathlib.Path:
     except BaseException:
         pathlib.Path(tmp).unlink(missing_ok=True)
         raise
+    LOG.info("wrote %s (%.1f MB)", dest, dest.stat().st_size / 1e6)
     return dest
 
 

@@ -17,7 +17,6 @@ The flow: :func:`~dualrotor_jax._study.definition.define_study` validates once,
 from __future__ import annotations
 
 import json
-import sys
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -35,17 +34,15 @@ from .._results.files import check_output_path, save
 from .assemble import study_attrs, view_dataset
 from .definition import StudyDefinition, define_study
 from .executor import resolve_executor
+from .progress import StudyProgress
 from .plan import StudyPlan, plan_study
 
 __all__ = ["run_study", "integrate_members", "n_chunks"]
 
 
-def _progress(total: int, enabled: bool | None, desc: str):
-    from tqdm.auto import tqdm
-
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    return tqdm(total=total, disable=not enabled or total <= 1, desc=desc, unit="chunk", file=sys.stderr)
+def _progress(total: int, enabled: bool | None, desc: str, *, speed_steps: int, members: int):
+    """Bars (compile, then speeds of every chunk) where ``enabled``; log lines always."""
+    return StudyProgress(total, speed_steps, enabled=bool(enabled), desc=desc, members=members)
 
 
 def n_chunks(n_members: int, chunk_size: int) -> int:
@@ -95,7 +92,7 @@ def integrate_members(
     lengths = {i: min(size, n - i * size) for i in range(n_chunks(n, chunk_size))}
     executor = resolve_executor(executor)
 
-    with _progress(len(lengths), progress, "dynamics") as bar:
+    with _progress(len(lengths), progress, "dynamics", speed_steps=2 * len(speeds), members=n) as bar:
         bar.update(len(outs))
 
         def done(index, out):
@@ -189,7 +186,8 @@ def run_study(
     chunk_size : int
         Members integrated per compiled call (bounds memory).
     progress : bool, optional
-        Progress bar over chunks; default: on when stderr is a terminal.
+        Progress bars on stderr: the compile, then every speed of every chunk with
+        an ETA from the integration alone (:mod:`._study.progress`); default off.
     thermal_method : {"direct", "gauss-seidel"}
         Solver of the thermal network.
     name, description : str

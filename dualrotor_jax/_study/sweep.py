@@ -17,13 +17,15 @@ from .._engine.x64 import float64
 from .._params.batch import as_batch, take_members
 from .._results.dataset import sweep_dataset
 from .._thermal.response import thermal_dataset
+from .progress import StudyProgress
 
 __all__ = ["sweep"]
 
 
 @float64
 def sweep(
-    params, speeds, *, config: SweepConfig | None = None, thermal: bool = True, threads: int | None = None
+    params, speeds, *, config: SweepConfig | None = None, thermal: bool = True, threads: int | None = None,
+    progress: bool = False,
 ) -> xr.Dataset:
     """Run-up over ``speeds``, then run-down from the run-up's end state.
 
@@ -42,6 +44,9 @@ def sweep(
         CPU threads a batch of 32 or more members is split over (default:
         ``$DUALROTOR_THREADS``, else 1; 2 on a 2-core CPU measured 1.75x). Results do
         not depend on it.
+    progress : bool
+        Progress bars on stderr: the compile, then every speed of the run-up and
+        run-down with an ETA from the integration alone (default off).
 
     Returns
     -------
@@ -61,7 +66,9 @@ def sweep(
     batch, batched = as_batch(params)
     check_physics(batch)
     schedule = make_schedule(batch, speeds, config)
-    out = integrate_batch(batch, schedule, config, threads=threads)
+    with StudyProgress(1, 2 * speeds.size, enabled=progress, desc="sweep", members=batch.batch_shape[0]) as bar:
+        out = integrate_batch(batch, schedule, config, threads=threads)
+        bar.update(1)
     ds = sweep_dataset(out, schedule, batch, config, batched=batched)
     if thermal:
         params = batch if batched else take_members(batch, 0)
