@@ -1,4 +1,4 @@
-"""Convergence study behind the default SweepConfig (MODEL.md section 3).
+"""Convergence study behind the default SweepConfig (docs/model.md section 3).
 
 For each candidate setting (steps per roller-passing period, settle time, record
 revolutions) the default run-up / run-down over 400-1400 rad/s is run twice: as is,
@@ -16,7 +16,7 @@ default must pass:
   over the band is compared instead;
 * jump speeds (``find_jumps``) moved by at most one speed step.
 
-Above ~950 rad/s the roller-passing excitation makes the response scatter (MODEL.md
+Above ~950 rad/s the roller-passing excitation makes the response scatter (docs/model.md
 section 9): deviations there are reported separately.
 
 Usage::

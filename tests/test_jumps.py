@@ -1,5 +1,5 @@
 """find_jumps / jump_table: synthetic hysteresis loops with known jumps, and the
-default sweep's regions A and B (MODEL.md sections 8-9)."""
+default sweep's regions A and B (docs/model.md sections 8-9)."""
 
 from __future__ import annotations
 
@@ -130,7 +130,7 @@ def test_no_loop_gives_nan():
 
 def test_lag_on_steep_flank_is_not_a_loop():
     # The run-up, arriving from below, lags at one speed on a steep flank: the branches
-    # differ there but neither jumps the hysteresis way (MODEL.md section 9, delta0 = 3 um).
+    # differ there but neither jumps the hysteresis way (docs/model.md section 9, delta0 = 3 um).
     flank = BASE + 500.0 * np.exp((SPEEDS - 880.0) / 30.0) * (SPEEDS <= 880.0)
     up, down = flank.copy(), flank.copy()
     up[_index(870.0)] = 0.6 * flank[_index(870.0)]
@@ -143,7 +143,7 @@ def test_lag_on_steep_flank_is_not_a_loop():
 
 
 def test_grid_dims_each_point_its_own_loops():
-    # delta0 moves the loops (cf. MODEL.md section 9); delta0 = 3 um has none.
+    # delta0 moves the loops (cf. docs/model.md section 9); delta0 = 3 um has none.
     delta0 = np.array([3e-6, 5e-6, 10e-6])
     shifts = {5e-6: 30.0, 10e-6: 0.0}
     ups, downs = [], []
@@ -225,7 +225,7 @@ def test_bad_input():
 
 
 def test_default_sweep_regions_a_and_b(default_sweep_coarse):
-    """MODEL.md section 9: loop A about 670-690 rad/s, B about 840-890 rad/s, the
+    """docs/model.md section 9: loop A about 670-690 rad/s, B about 840-890 rad/s, the
     run-up jumping down above the run-down's jump up, jumps of hundreds of newtons."""
     jumps = find_jumps(default_sweep_coarse)
     print("\n" + jump_table(jumps))

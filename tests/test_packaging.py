@@ -44,3 +44,11 @@ def test_package_is_typed_and_its_face_annotated():
         if inspect.signature(inspect.unwrap(obj)).return_annotation is inspect.Signature.empty:
             missing.append(name)
     assert not missing, f"public functions without a return annotation: {missing}"
+
+
+def test_the_model_specification_ships_with_the_package():
+    """Results cite docs/model.md; a wheel carries the same text as dualrotor_jax/model.md."""
+    assert (ROOT / "dualrotor_jax" / "model.md").read_bytes() == (ROOT / "docs" / "model.md").read_bytes()
+    from importlib import resources
+
+    assert resources.files("dualrotor_jax").joinpath("model.md").is_file()

@@ -1,4 +1,4 @@
-"""The paper's findings (MODEL.md section 8) that the calibrated defaults reproduce
+"""The paper's findings (docs/model.md section 8) that the calibrated defaults reproduce
 (section 9), on a coarse one-at-a-time study around the two resonance regions.
 
 The full study is ``studies/paper.toml`` (``dualrotor run studies/paper.toml``); the

@@ -1,11 +1,11 @@
-"""The defaults show the paper's phenomenon (MODEL.md sections 8-9): two resonance
+"""The defaults show the paper's phenomenon (docs/model.md sections 8-9): two resonance
 regions, each with a bi-stable interval bounded by abrupt jumps, and the two
 branches agreeing outside the loops."""
 
 import numpy as np
 import pytest
 
-# Windows of MODEL.md section 9 (an independent fixed-step RK4 run of the defaults).
+# Windows of docs/model.md section 9 (an independent fixed-step RK4 run of the defaults).
 REGIONS = {"A": (640.0, 720.0), "B": (800.0, 920.0)}
 
 
@@ -42,7 +42,7 @@ def test_bistable_interval_with_jumps(default_sweep_coarse, region):
 def test_branches_agree_outside_the_loops(default_sweep_coarse):
     """Outside the loops the two LP amplitudes agree to 1 % where the response is
     regular. Where the bearing rattles (``window_variation`` above 5 %: the low
-    speeds, and above ~950 rad/s, where roller passing excites the rotors; MODEL.md
+    speeds, and above ~950 rad/s, where roller passing excites the rotors; docs/model.md
     section 9) the window statistics of the two branches scatter (rounding alone
     moves them by per cents), so they are given a tolerance: 8 % in amplitude, tens
     of newtons in dynamic load."""
@@ -68,7 +68,7 @@ def test_branches_agree_outside_the_loops(default_sweep_coarse):
 
 def test_lp_linear_resonance_is_the_largest_amplitude(default_sweep_coarse):
     """The largest LP amplitude (~52 um near 550 rad/s) is a linear resonance of the
-    LP rotor, the same up and down (MODEL.md section 9)."""
+    LP rotor, the same up and down (docs/model.md section 9)."""
     ds = default_sweep_coarse
     up, down = branches(ds, "amplitude_lp")
     i = int(np.argmax(up))

@@ -24,7 +24,7 @@ from dualrotor_jax._plot.operating_point import plot_branches, plot_response, sa
 #: Few speeds: enough for the speed steps' transients to have decayed at the last.
 LINEAR_SPEEDS = np.array([655.0, 665.0, 675.0])
 #: Region A at the defaults: the run-up climbs the resonance to ~690 rad/s and jumps
-#: down; the run-down from 715 rad/s stays low down to ~665 rad/s (MODEL.md 9).
+#: down; the run-down from 715 rad/s stays low down to ~665 rad/s (docs/model.md 9).
 BISTABLE_SPEEDS = np.arange(645.0, 716.0, 10.0)
 
 
@@ -188,7 +188,7 @@ def test_bistable_branches_differ(bistable):
     _, pt = bistable
     up, down = pt.sel(branch="up"), pt.sel(branch="down")
     assert int(up["status"]) == 0 and int(down["status"]) == 0
-    # run-up: high on the resonance; run-down: low (MODEL.md 9: dF_b ~ 350 N)
+    # run-up: high on the resonance; run-down: low (docs/model.md 9: dF_b ~ 350 N)
     assert float(up["dynamic_load"]) > 3 * float(down["dynamic_load"])
     assert float(up["dynamic_load"]) - float(down["dynamic_load"]) > 250.0
     assert float(up["amplitude_hp"]) > 2 * float(down["amplitude_hp"])

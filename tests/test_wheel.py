@@ -52,7 +52,8 @@ def test_the_wheel_carries_the_package_data(installed):
     venv, work = installed
     out = _run([venv / "bin" / "python", "-c",
                 "import dualrotor_jax as dj, pathlib; p = pathlib.Path(dj.__file__).parent; "
-                "print(p); print((p / 'py.typed').is_file()); print(len(list((p / 'studies').glob('*.toml'))))"],
+                "print(p); print((p / 'py.typed').is_file() and (p / 'model.md').is_file()); "
+                "print(len(list((p / 'studies').glob('*.toml'))))"],
                cwd=work)
     where, typed, n_studies = out.split()
     assert pathlib.Path(where).is_relative_to(venv)  # the installed copy, not the sources

@@ -301,7 +301,7 @@ def find_jumps(
 ) -> xr.Dataset:
     """Jump speeds, jump amplitudes and bi-stable intervals of a run-up / run-down sweep.
 
-    The paper's measures of its hysteresis loops (Figs. 4, 9-19; MODEL.md section 8):
+    The paper's measures of its hysteresis loops (Figs. 4, 9-19; docs/model.md section 8):
     in each resonance region the run-up jumps down at ``omega_up`` and the run-down
     jumps up at ``omega_down < omega_up``; between them both branches exist.
 

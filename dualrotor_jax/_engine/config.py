@@ -1,4 +1,4 @@
-"""Solver configuration of a sweep: step-size rule and window lengths (MODEL.md 3).
+"""Solver configuration of a sweep: step-size rule and window lengths (docs/model.md 3).
 
 The defaults are the cheapest setting that passed the convergence rule of the
 project (``benchmarks/convergence.py``; numbers in ``docs/convergence.md``):

@@ -1,9 +1,9 @@
 """Run-up / run-down continuation of one member: a ``lax.scan`` over speeds.
 
-At each LP speed the state and the continuous phases (MODEL.md section 1) carried
+At each LP speed the state and the continuous phases (docs/model.md section 1) carried
 from the previous speed are integrated over a settle window, then over a record
 window whose statistics (Eq. 3) are integrated alongside the state as augmented
-integral states (MODEL.md section 3: integrals, not trajectories). Run-up starts
+integral states (docs/model.md section 3: integrals, not trajectories). Run-up starts
 from the gravity equilibrium at rest; run-down starts from the run-up's end state.
 
 Each window is one ``diffrax.diffeqsolve`` with the fixed-step :class:`RK4`. Time
@@ -119,7 +119,7 @@ def _window(field, y0, n_steps, dt, case):
 def settle_window(case, y, phase, n_settle, dt_settle):
     """The settle window at one speed: ``n_settle`` RK4 steps of ``dt_settle`` (s) of
     Eq. (1) from state ``y`` (zero steps when ``settle_time = 0``), with the
-    continuous phases ``phase`` (rad, MODEL.md section 1) carried across it at the
+    continuous phases ``phase`` (rad, docs/model.md section 1) carried across it at the
     rates of ``case``. Returns ``(y, phase, num_steps, failed)``.
 
     The one settle step of the package: the sweep's speed step and the

@@ -1,6 +1,6 @@
 """Checks and the step schedule of a batch, before anything is compiled.
 
-A batch shares its speed grid and its step (MODEL.md section 3), so the schedule is
+A batch shares its speed grid and its step (docs/model.md section 3), so the schedule is
 computed once, in NumPy, from the validated speeds and the whole batch's parameters;
 :func:`check_physics` refuses points the model cannot integrate.
 """

@@ -144,7 +144,7 @@ document_group(
     RotorParams,
     "Rotor masses, inertias, supports and lengths of Eq. (1) (SI units).\n\n"
     "All values except g are **calibrated**: the paper gives them only in its "
-    "references 26-27, which are unavailable (MODEL.md section 7).",
+    "references 26-27, which are unavailable (docs/model.md section 7).",
 )
 document_group(
     BearingParams,

@@ -79,7 +79,10 @@ def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
         "dualrotor_jax_version": __version__,
         "jax_version": jax.__version__,
         "diffrax_version": diffrax.__version__,
-        "model": "Gao, Hou, Chen et al., Nonlinear Dynamics: Eqs. (1)-(15) as in MODEL.md",
+        "model": (
+            "Gao, Hou, Chen et al., Nonlinear Dynamics: Eqs. (1)-(15) as specified in the project's "
+            "docs/model.md (shipped in the package as dualrotor_jax/model.md)"
+        ),
         "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
 

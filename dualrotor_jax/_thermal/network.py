@@ -3,7 +3,7 @@
 Nodes, in this order (temperatures in degC): ``T = (T_r, T_i, T_o, T_LP, T_HP, T_L)``:
 rollers, inner race, outer race, LP rotor seat, HP rotor seat, lubricant; ambient
 ``T_inf``. With conductances ``G = 1/R`` (W/K), the energy balance of each node,
-Eq. (7a)-(7f), reads (MODEL.md section 5; the paper's Appendix matrix is garbled, so
+Eq. (7a)-(7f), reads (docs/model.md section 5; the paper's Appendix matrix is garbled, so
 ``A`` is derived from Eq. 7, and is symmetric)::
 
     -(G_ri+G_ro+G_Lr) T_r + G_ri T_i + G_ro T_o + G_Lr T_L  = -Q_r

@@ -13,8 +13,8 @@ Nine resistances join the six nodes of Eq. (7):
 
 each convection resistance through Eq. (12), ``R = L / (A k Nu)``.
 
-Every **[choice]** of MODEL.md section 6 is a field of :class:`ThermalOptions` with
-MODEL.md's default. Every correlation reports, per point, whether it was used outside
+Every **[choice]** of docs/model.md section 6 is a field of :class:`ThermalOptions` with
+docs/model.md's default. Every correlation reports, per point, whether it was used outside
 its validity range (:class:`ValidityFlags`); the ranges, and where each comes from,
 are documented on :class:`ThermalOptions`. Inputs are SI; the paper's mm-based Hertz
 formula is converted here. Pure :mod:`jax.numpy`, broadcasting over any batch shape.
@@ -59,7 +59,7 @@ SEAT_RE_2 = 9600.0
 class ThermalOptions(eqx.Module):
     """Modelling choices of Eqs. (9)-(15) and the correlations' validity ranges.
 
-    Defaults are MODEL.md's **[choice]** items. All fields are static Python values.
+    Defaults are docs/model.md's **[choice]** items. All fields are static Python values.
 
     Attributes
     ----------
@@ -144,7 +144,7 @@ class ValidityFlags(eqx.Module):
 def lubricant_relative_speed(omega_1, omega_2, r_i, r_o):
     """Surface speed of races and rollers relative to the lubricant (m/s).
 
-    **[choice]** (MODEL.md section 6): the lubricant moves with the cage, ``omega_c =
+    **[choice]** (docs/model.md section 6): the lubricant moves with the cage, ``omega_c =
     (omega_1 r_i + omega_2 r_o) / (r_i + r_o)``, so the inner race slides past it at
     ``|omega_1 - omega_c| r_i = |omega_2 - omega_1| r_i r_o / (r_i + r_o)``; the outer
     race and, under pure rolling, the roller surfaces move at the same speed.
@@ -229,7 +229,7 @@ def contact_resistances(
 ):
     """Roller-race contact resistances ``R_ri``, ``R_ro`` (K/W), Eqs. (9)-(10).
 
-    **[choice]** (MODEL.md section 6): the per-roller load is ``F_n = F_b / n_b``
+    **[choice]** (docs/model.md section 6): the per-roller load is ``F_n = F_b / n_b``
     with ``n_b`` floored at 1, and ``F_n`` floored at ``Fn_min`` (keeps the
     resistance finite at zero dynamic load); ``n_b`` rollers conduct in parallel,
     ``R = R_one / n_b``.
@@ -398,7 +398,7 @@ def thermal_resistances(
         ``d_r``, ``a_r``, SI)
     thermal : ThermalParams (or any object with its fields, SI)
     options : ThermalOptions, optional
-        The modelling choices and validity ranges (default: MODEL.md's).
+        The modelling choices and validity ranges (default: docs/model.md's).
     V_rel : float (m/s), optional
         Surface speed relative to the lubricant; default
         :func:`lubricant_relative_speed` (a **[choice]**).

@@ -330,8 +330,8 @@ def thermal_response(
     tolerance : float (K)
         Gauss-Seidel stopping rule on the largest change of one sweep (paper: 1e-12).
     options : ThermalOptions, optional
-        The modelling **[choice]** items of MODEL.md section 6 and the correlations'
-        validity ranges (default: MODEL.md's).
+        The modelling **[choice]** items of docs/model.md section 6 and the correlations'
+        validity ranges (default: docs/model.md's).
     **overrides
         Thermal parameters by name or symbol, with units as strings:
         ``thermal_response(ds, nu="8 cSt", T_inf="30 degC")``.

@@ -154,7 +154,7 @@ def analyze_point(
         ``frequency`` (Hz): ``spectrum_<signal>``; ``line``: ``line_frequency``,
         ``line_label``, ``line_p``, ``line_q``, ``line_identified``,
         ``line_amplitude_<signal>``; 0-d: ``amplitude_lp``, ``amplitude_hp``,
-        ``dynamic_load`` (Eq. 3, MODEL.md 3), mean forces and ``stressed_rollers``
+        ``dynamic_load`` (Eq. 3, docs/model.md 3), mean forces and ``stressed_rollers``
         over the window; ``record_amplitude_lp/hp`` and ``record_dynamic_load``
         over its first ``record_revolutions`` LP revolutions (the sweep's record
         window); ``block``: ``block_*``, the same over consecutive windows of that

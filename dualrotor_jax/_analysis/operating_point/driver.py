@@ -9,7 +9,7 @@ At the operating point's speed the sweep's settle window is integrated as the sw
 does it (:func:`~dualrotor_jax._engine.continuation.settle_window`), and then, in
 place of the sweep's record window, a longer recorded window from the same state with
 the trajectory saved (the only place in the package that saves one: the sweep
-integrates its statistics on the fly, MODEL.md section 3). The window's first
+integrates its statistics on the fly, docs/model.md section 3). The window's first
 ``record_revolutions`` LP revolutions are thus the sweep's record window.
 
 **Window.** ``revolutions`` LP revolutions, rounded up to a whole number of common

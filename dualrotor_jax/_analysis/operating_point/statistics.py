@@ -1,5 +1,5 @@
 """Window statistics of an operating point's recorded window, as the sweep defines
-them (Eq. 3, MODEL.md section 3): RMS amplitudes of both rotors, the dynamic load
+them (Eq. 3, docs/model.md section 3): RMS amplitudes of both rotors, the dynamic load
 and the mean bearing force, over the whole window and over blocks as long as the
 sweep's record window (whose scatter shows whether the response is stationary).
 """
