@@ -20,13 +20,15 @@ def test_defaults_match_bundled_spec():
 
 
 def test_bundled_spec_is_the_projects():
-    """The package ships its own copy; it must equal the model specification's."""
+    """The package ships its own copy; it must equal the model specification's, up to
+    its citations, which point at the project's own docs/model.md (a wheel has no
+    shared/model/MODEL.md)."""
     import pathlib
 
     shared = pathlib.Path(__file__).resolve().parents[2] / "shared" / "model" / "parameters.json"
     if not shared.exists():
         pytest.skip("shared/ not beside the checkout")
-    assert json.loads(shared.read_text()) == PARAMETER_SPEC
+    assert json.loads(shared.read_text().replace("MODEL.md", "docs/model.md")) == PARAMETER_SPEC
 
 
 def test_calibrated_values_are_labelled():

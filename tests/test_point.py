@@ -283,7 +283,7 @@ def test_cli_point(tmp_path, capsys):
     back = dj.load(out)
     assert float(back["speed"]) == 675.0 and str(back["response_type"].values) == "periodic"
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
-        "point_675_up_forces.png", "point_675_up_response.png",
+        "point_675_up_forces.png", "point_675_up_orbits.png", "point_675_up_response.png",
     ]
     bad = parser.parse_args(["point", "--speed", "677", "--speeds", "655:675:10"])
     assert bad.func(bad) == 2
