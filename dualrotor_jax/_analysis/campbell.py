@@ -231,7 +231,7 @@ def _dataset(params, speeds, bearing, info, data) -> xr.Dataset:
         parameters=json.dumps(pdict),
         calibrated_parameters=", ".join(sorted(k for k, e in pdict.items() if str(e["source"]).startswith("calibrated"))),
         dualrotor_jax_version=__version__,
-        model="Gao, Hou, Chen et al., Nonlinear Dynamics: Eqs. (1)-(2) as in MODEL.md, linearised",
+        model="Gao, Hou, Chen et al., Nonlinear Dynamics: Eqs. (1)-(2) as in docs/model.md, linearised",
     )
     for key in ("static_loaded_rollers", "static_max_penetration"):
         if key in info:

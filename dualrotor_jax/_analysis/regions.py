@@ -1,6 +1,6 @@
 """Physical names of the resonance regions: A, the loop the HP unbalance drives
 through the contact mode, and B, the loop the LP unbalance drives (the paper's
-Figs. 4, 9; MODEL.md section 8).
+Figs. 4, 9; docs/model.md section 8).
 
 Both loops are resonances of one mode, the *contact mode* (at the defaults the HP
 rotor pivoting about its support k3 against the bearing, forward whirl), reached by
@@ -23,7 +23,7 @@ to a circular whirl of radius ``1.5 delta0`` (a penetration of half the clearanc
 defaults, for a whirl carrying about 500 N, the loops' dynamic load). With it the
 contact mode's critical speeds fall on the reference run's loops (685 and 876 rad/s
 against loops at 670-690 and 840-890 rad/s; lam = 1.1: 748 / 851 against about 750 /
-830-910; lam = 1.25: 658 / 888 against 640-660 / 830-910; MODEL.md section 9). The
+830-910; lam = 1.25: 658 / 888 against 640-660 / 830-910; docs/model.md section 9). The
 names depend on the stiffness only through the boundary: 775 rad/s at the defaults,
 between the highest A loop (about 715 rad/s, delta0 = 5 um) and the lowest B loop
 (about 830 rad/s) of the reference variants; it moves from 709 to 823 rad/s for

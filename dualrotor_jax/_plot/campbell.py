@@ -13,6 +13,7 @@ import pathlib
 
 import numpy as np
 import xarray as xr
+from matplotlib.figure import Figure
 
 from .._analysis.campbell import critical_speeds, excitation_ratios
 from .operating_point import _new_figure
@@ -54,7 +55,7 @@ def _draw_critical(ax, crit: xr.Dataset) -> None:
 
 
 def plot_campbell(campbell_ds: xr.Dataset, path=None, *, roller_passing: bool = False,
-                  title: str | None = None, frequency_max: float | None = None):
+                  title: str | None = None, frequency_max: float | None = None) -> Figure:
     """Figure of a :func:`~dualrotor_jax.campbell` result; returns the Figure and, with
     ``path``, writes it as a PNG there.
 

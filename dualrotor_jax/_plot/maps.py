@@ -14,9 +14,10 @@ import pathlib
 import numpy as np
 import xarray as xr
 from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
 
 from .operating_point import _new_figure
-from .sweep import _DISPLAY
+from .._results.display import display_unit
 
 __all__ = ["map_data", "plot_map"]
 
@@ -64,9 +65,7 @@ def map_data(data, var: str | None = None, *, x: str, y: str, region: str | None
 
 
 def _display(da: xr.DataArray) -> tuple[str, float]:
-    units = da.attrs.get("units", "")
-    shown, scale = _DISPLAY.get(units, (units, 1.0))
-    return ("" if shown in ("", "-") else shown), scale
+    return display_unit(da.attrs.get("units"))
 
 
 def _axis_labels(ax, grid: xr.DataArray, x: str, y: str) -> None:
@@ -82,7 +81,7 @@ def _axis_labels(ax, grid: xr.DataArray, x: str, y: str) -> None:
 
 
 def plot_map(data, var: str | None = None, *, x: str, y: str, region: str | None = None,
-             path=None, title: str | None = None, cmap: str = "viridis"):
+             path=None, title: str | None = None, cmap: str = "viridis") -> Figure:
     """Heatmap of ``var`` over the grid of ``x`` (columns) and ``y`` (rows).
 
     Parameters
