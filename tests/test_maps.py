@@ -59,7 +59,7 @@ def test_map_renders_with_agg_in_display_units(jumps, tmp_path):
     assert path.stat().st_size > 5000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert isinstance(fig.canvas, matplotlib.backends.backend_agg.FigureCanvasAgg)
     ax = fig.axes[0]
-    assert ax.get_xlabel() == "delta0 [um]" and ax.get_ylabel() == "e1 [um]"
+    assert ax.get_xlabel() == "delta0 [µm]" and ax.get_ylabel() == "e1 [µm]"
     assert [t.get_text() for t in ax.get_xticklabels()] == ["3", "5", "10"]
     assert [t.get_text() for t in ax.get_yticklabels()] == ["1.5", "3"]
     texts = [t.get_text() for t in ax.texts]
@@ -76,7 +76,7 @@ def test_map_of_a_per_point_scalar_and_of_a_batch(tmp_path):
     ds = study_like()
     peak = ds.dynamic_load.max(["direction", "speed"], keep_attrs=True)
     fig = dj.plot_map(peak, x="e1", y="delta0")
-    assert fig.axes[0].get_xlabel() == "e1 [um]"
+    assert fig.axes[0].get_xlabel() == "e1 [µm]"
     # a batch (sweep of a list): delta0 and e1 are coordinates along member
     flat = peak.stack(member=("delta0", "e1")).reset_index("member")
     fig = dj.plot_map(flat, x="delta0", y="e1")

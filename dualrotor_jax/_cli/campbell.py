@@ -24,7 +24,7 @@ from .._params.units import to_unit
 from .._plot.campbell import plot_campbell
 from .._results.files import check_output_path, save
 from .._study.study_file import read_study
-from .point import _parse_speeds, _parse_value
+from .point import _parse_value, parse_speeds
 
 __all__ = ["add_parser", "run_campbell"]
 
@@ -79,7 +79,7 @@ def _inputs(args):
     overrides = {a.strip(): _parse_value(b.strip()) for a, _, b in pairs}
     params = default_params(**{**(study.overrides if study else {}), **overrides})
     stop = float(study.speeds[-1]) if study else 1400.0
-    speeds = _parse_speeds(args.speeds) if args.speeds else np.arange(0.0, stop + 5.0, 10.0)
+    speeds = parse_speeds(args.speeds) if args.speeds else np.arange(0.0, stop + 5.0, 10.0)
     return params, speeds, _bearing(args.bearing), (study.name if study else "defaults")
 
 
