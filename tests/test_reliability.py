@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dualrotor_jax as dj
-from dualrotor_jax._results.checkpoint import read_partial
+from dualrotor_jax._results.checkpoint import partial_path, read_partial
 from dualrotor_jax._params.spec import RULES
 
 SPEEDS = np.array([400.0, 450.0, 500.0])
@@ -23,8 +23,8 @@ VARS = ("dynamic_load", "amplitude_lp", "amplitude_hp", "mean_force_x", "stresse
 def test_a_diverging_member_is_flagged_and_the_others_untouched():
     good = dj.default_params()
     others = [good.replace(e1=4e-6), good.replace(delta0=8e-6)]
-    absurd = good.replace(e1=0.05)  # a 5 cm unbalance: the rotor leaves every bound
-    spare = good.replace(e2=3e-6)
+    absurd = good.replace(e1=0.05, allow_out_of_bounds=True)  # a 5 cm unbalance: the rotor leaves every bound
+    spare = good.replace(e2=3e-6, allow_out_of_bounds=True)  # the same static opt-out: one compiled program
     bad_run = dj.sweep([others[0], absurd, others[1]], SPEEDS, config=CHEAP, thermal=False)
     ref_run = dj.sweep([others[0], spare, others[1]], SPEEDS, config=CHEAP, thermal=False)
     status = bad_run.status.isel(member=1)
@@ -77,7 +77,7 @@ def _cli(*args):
 
 
 def _kill_when(proc, path, completed, timeout=300):
-    """SIGKILL ``proc`` once the partial file at ``path`` holds ``completed`` chunks
+    """SIGKILL ``proc`` once the checkpoint at ``path`` holds ``completed`` chunks
     (0: as soon as the process runs, before any chunk)."""
     t0 = time.time()
     while time.time() - t0 < timeout:
@@ -85,10 +85,8 @@ def _kill_when(proc, path, completed, timeout=300):
             return False
         if completed == 0 and time.time() - t0 > 2:
             break
-        if path.exists():
-            partial = read_partial(path)
-            if partial is not None and len(partial["chunks"]) >= completed:
-                break
+        if path.exists() and len(read_partial(path)["chunks"]) >= completed:
+            break
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -99,16 +97,16 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tmp_path):
     study = tmp_path / "resumable.toml"
     study.write_text(STUDY)
     out = tmp_path / "out.h5"
+    side = partial_path(out)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     seen = []
-    for kill_after, resume in ((0, False), (1, True), (2, True)):
-        args = ["run", str(study), "-o", str(out), "--no-progress"] + (["--resume"] if resume and out.exists() else [])
+    for kill_after in (0, 1, 2):
+        args = ["run", str(study), "-o", str(out), "--no-progress", "--resume"]  # resume or start
         proc = subprocess.Popen(_cli(*args), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        assert _kill_when(proc, out, kill_after), proc.stderr.read().decode()
-        if out.exists():  # readable at every kill point
-            partial = read_partial(out)
-            assert partial is not None
-            seen.append(len(partial["chunks"]))
+        assert _kill_when(proc, side, kill_after), proc.stderr.read().decode()
+        assert not out.exists()  # the output path only ever holds a complete result
+        if side.exists():  # readable at every kill point
+            seen.append(len(read_partial(side)["chunks"]))
     assert seen and seen == sorted(seen)
     done = subprocess.run(_cli("run", str(study), "-o", str(out), "--no-progress", "--resume"), env=env,
                           capture_output=True, text=True)
@@ -121,7 +119,7 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tmp_path):
     # a changed study is refused, and so is an overwrite without --force
     study.write_text(STUDY.replace('"5 um"', '"6 um"'))
     again = subprocess.run(_cli("run", str(study), "-o", str(out), "--resume"), env=env, capture_output=True, text=True)
-    assert again.returncode == 2 and "not the partial file" in again.stderr
+    assert again.returncode == 2 and "another study's result" in again.stderr
     again = subprocess.run(_cli("run", str(study), "-o", str(out)), env=env, capture_output=True, text=True)
     assert again.returncode == 2 and "--force" in again.stderr
 
@@ -129,10 +127,10 @@ def test_kill_and_resume_gives_the_uninterrupted_result(tmp_path):
 def test_resume_of_a_different_study_is_refused(tmp_path):
     from dualrotor_jax._results.checkpoint import Checkpoint, CheckpointError
 
-    path = tmp_path / "p.h5"
-    Checkpoint(path, "aaaa", 3, definition={}).write(0, {"x": np.zeros(2)})
+    path = tmp_path / "p.h5.partial"
+    Checkpoint(path, "aaaa", 3, definition={}).start().write(0, {"x": np.zeros(2)})
     with pytest.raises(CheckpointError, match="different study"):
-        Checkpoint(path, "bbbb", 3, definition={}, resume=True)
+        Checkpoint(path, "bbbb", 3, definition={}).resume()
     with pytest.raises(ValueError, match="interrupted run"):
         dj.load(path)
 

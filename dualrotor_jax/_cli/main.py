@@ -2,7 +2,7 @@
 
 ::
 
-    dualrotor run STUDY.toml [-o OUT.h5] [--plot DIR] [--force]
+    dualrotor run STUDY.toml [-o OUT.h5] [--plot DIR] [--force] [--resume]
     dualrotor info OUT.h5
     dualrotor plot OUT.h5 --var T_r [--var dynamic_load ...] [-o DIR]
     dualrotor plot OUT.h5 --map omega_up --x delta0 --y e1 --region B [-o DIR]
@@ -11,14 +11,18 @@
 
 ``python -m dualrotor_jax`` with no arguments runs the default study (the default
 run-up / run-down) into ``defaults.h5``. Every input problem is reported as one
-``dualrotor: error: ...`` line with exit status 2, before anything is compiled.
+``dualrotor: error: ...`` line with exit status 2, before anything is compiled
+(``--debug`` adds the traceback); an internal error keeps its traceback and says how
+to report it (exit status 70). See :mod:`~dualrotor_jax._cli.errors`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
+import re
 import sys
 
 import numpy as np
@@ -27,19 +31,47 @@ import xarray as xr
 from .._analysis.jumps import find_jumps, jump_table
 from .._engine.status import Status
 from .._plot.sweep import plot_result
-from .._results.files import check_output_path, load
+from .._params.errors import InputError
+from .._results.files import load
 from .._study.executor import resolve_executor
+from .._study.size import runtime_estimate
 from .._study.study_file import default_study, read_study
 from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
+from .errors import report_error
 from .maps import add_map_arguments, plot_maps
 from .point import add_parser as add_point_parser
 
 __all__ = ["main"]
 
 
-class CLIError(Exception):
+class CLIError(InputError):
     pass
+
+
+#: A run estimated to take longer than this (s) says so before it starts.
+LONG_RUN_S = 60.0
+
+
+def _say(line: str) -> None:
+    print(f"dualrotor: {line}", file=sys.stderr)
+
+
+def default_output(name: str) -> pathlib.Path:
+    """``<name>.h5`` in the working directory, the study's name made a bare file name
+    (``"../x"`` gives ``x.h5``): data never chooses where a file goes."""
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).lstrip("._-")[:100] or "study"
+    return pathlib.Path.cwd() / f"{safe}.h5"
+
+
+def _check_plot_folder(folder) -> None:
+    """Before the run: ``--plot DIR`` is a folder, or can be made one."""
+    p = pathlib.Path(folder).expanduser().resolve()
+    existing = next(q for q in (p, *p.parents) if q.exists())
+    if not existing.is_dir():
+        raise CLIError(f"--plot {folder}: {existing} exists and is not a folder.")
+    if not os.access(existing, os.W_OK):
+        raise CLIError(f"--plot {folder}: the folder {existing} is not writable.")
 
 
 def _summary_lines(result) -> list[str]:
@@ -84,27 +116,28 @@ def _summary_lines(result) -> list[str]:
 
 def _cmd_run(args) -> int:
     study = read_study(args.study) if args.study else default_study()
-    out = check_output_path(pathlib.Path(args.output or f"{study.name}.h5"))
-    if out.exists() and not (args.force or args.resume):
-        raise CLIError(f"{out} exists; pass --force to overwrite it (or --resume to complete an interrupted run).")
-    if args.resume and not out.exists():
-        raise CLIError(f"{out}: nothing to resume.")
+    out = pathlib.Path(args.output) if args.output else default_output(study.name)
     plot_vars = list(study.plot_vars) or ["dynamic_load", "amplitude_lp", "T_r"]
     progress = False if args.no_progress else None
     if args.threads is not None and args.threads < 1:
         raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
+    if args.plot:
+        _check_plot_folder(args.plot)
+    estimate = runtime_estimate(study)  # also checks steps per window and phases: refusals come here
+    if estimate.seconds >= LONG_RUN_S:
+        _say(estimate.text())
     executor = None
     if args.workers is not None or args.scheduler is not None:
         executor = resolve_executor(workers=args.workers, scheduler=args.scheduler)
     try:
         result = study.run(
             progress=progress, output=out, resume=args.resume, overwrite=args.force, executor=executor,
-            threads=args.threads,
+            threads=args.threads, report=_say,
         )
     finally:
         if executor is not None:
             executor.close()
-    print(f"wrote {out}")
+    print(f"result: {out.resolve()}")
     for line in _summary_lines(result):
         print(line)
     if args.plot:
@@ -143,14 +176,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dualrotor", description="Dual-rotor inter-shaft bearing dynamics and thermal studies.")
 
     parser.add_argument("--version", action="version", version=f"dualrotor-jax {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the full traceback of a refusal")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a study file (or the default study)")
     run.add_argument("study", nargs="?", help="study TOML file (default: the default run-up / run-down)")
     run.add_argument("-o", "--output", help="output HDF5 file (default: <study name>.h5)")
     run.add_argument("--plot", metavar="DIR", help="also write PNG figures into DIR")
-    run.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    run.add_argument("--resume", action="store_true", help="complete an interrupted run from its output file")
+    run.add_argument("--force", action="store_true",
+                     help="replace an existing output file once the new result is complete; discard a checkpoint not resumed")
+    run.add_argument("--resume", action="store_true",
+                     help="resume or start: complete an interrupted run from its checkpoint OUT.h5.partial, or start if there is none")
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default 1; e.g. the number of cores)")
@@ -172,6 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_point_parser(sub)
     add_campbell_parser(sub)
+    for command in sub.choices.values():  # --debug after the subcommand too
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                             help="show the full traceback of a refusal")
     return parser
 
 
@@ -180,9 +219,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (CLIError, ValueError, TypeError, OSError) as exc:
-        print(f"dualrotor: error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        _say("interrupted; a run's finished chunks stay in OUT.h5.partial: run it again with --resume.")
+        return 130
+    except Exception as exc:  # a refusal in one line, a bug with its traceback (_cli.errors)
+        return report_error(exc, debug=args.debug)
 
 
 if __name__ == "__main__":  # pragma: no cover

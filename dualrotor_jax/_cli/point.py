@@ -12,14 +12,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
+import tomllib
 
 import numpy as np
 
 from .._analysis.operating_point import analyze_point
+from .._params.errors import InputError
 from .._params.groups import default_params
+from .._engine.schedule import MAX_SPEEDS
+from .._params.units import angular_speed
 from .._plot.operating_point import save_point_figures
 from .._results.files import check_output_path, save
+from .errors import report_error
 
 __all__ = ["add_parser", "run_point", "point_summary"]
 
@@ -38,11 +42,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
             "p f_L + q f_H, bearing forces, dynamic load and a response type."
         ),
     )
-    p.add_argument("--speed", type=float, required=True, help="LP speed omega_1 (rad/s)")
+    p.add_argument("--speed", required=True,
+                   help="LP speed omega_1: rad/s, or with a unit ('675 rad/s', '6446 rpm', '107.4 Hz')")
     p.add_argument("--branch", choices=("up", "down", "both"), default="up",
                    help="run-up branch, run-down branch, or both (default: up)")
     p.add_argument("--speeds", metavar="START:STOP:STEP", default=None,
-                   help="the continuation's speed grid in rad/s, STOP included "
+                   help="the continuation's speed grid in rad/s (or each with a unit), STOP included "
                         "(default 400:1400:10, with --speed added if it is not on it)")
     length = p.add_mutually_exclusive_group()
     length.add_argument("--revolutions", type=int, default=None,
@@ -58,12 +63,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _parse_value(text: str):
-    for cast in (int, float):
-        try:
-            return cast(text)
-        except ValueError:
-            pass
-    return text  # a string with a unit, read by default_params
+    """A TOML value (``1.25``, ``16``, ``true``, ``"4 um"``) or, failing that, the text
+    itself (``4 um``: a string with a unit): ``true`` is a boolean, never the number 1."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
 
 
 def _parse_params(items):
@@ -71,7 +76,7 @@ def _parse_params(items):
     for item in items:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
-            raise ValueError(f"--param {item!r}: expected NAME=VALUE.")
+            raise InputError(f"--param {item!r}: expected NAME=VALUE.")
         overrides[name.strip()] = _parse_value(value.strip())
     return default_params(**overrides)
 
@@ -81,11 +86,18 @@ def _parse_speeds(text):
         return None
     parts = text.split(":")
     if len(parts) != 3:
-        raise ValueError(f"--speeds {text!r}: expected START:STOP:STEP (rad/s).")
-    start, stop, step = (float(x) for x in parts)
+        raise InputError(f"--speeds {text!r}: expected START:STOP:STEP (rad/s).")
+    start, stop, step = (_speed(x, f"--speeds {text!r}") for x in parts)
     if step <= 0:
-        raise ValueError(f"--speeds {text!r}: STEP must be > 0.")
+        raise InputError(f"--speeds {text!r}: STEP must be > 0.")
+    if not (stop - start) / step < MAX_SPEEDS:
+        raise InputError(f"--speeds {text!r}: more than {MAX_SPEEDS} speeds.")
     return np.arange(start, stop + 0.5 * step, step)
+
+
+def _speed(text: str, where: str) -> float:
+    """A speed given on the command line: a number (rad/s) or a string with a unit."""
+    return angular_speed(_parse_value(text.strip()), name=where)
 
 
 def point_summary(ds, n_lines: int = 6) -> str:
@@ -143,11 +155,11 @@ def run_point(args) -> int:
             check_output_path(args.output)  # before the run, not after it
         params = _parse_params(args.param)
         speeds = _parse_speeds(args.speeds)
-        ds = analyze_point(params, args.speed, branch=args.branch, speeds=speeds,
+        speed = _speed(str(args.speed), "--speed")
+        ds = analyze_point(params, speed, branch=args.branch, speeds=speeds,
                            revolutions=args.revolutions, duration=args.duration)
-    except (ValueError, TypeError) as exc:
-        print(f"dualrotor point: error: {exc}", file=sys.stderr)
-        return 2
+    except Exception as exc:  # a refusal in one line, a bug with its traceback
+        return report_error(exc, debug=getattr(args, "debug", False))
     print(point_summary(ds, args.lines))
     if args.output:
         print(f"wrote {save(ds, args.output)}")

@@ -13,6 +13,8 @@ import math
 import equinox as eqx
 import numpy as np
 
+from .._params.errors import InputError
+
 __all__ = ["SweepConfig"]
 
 
@@ -48,15 +50,15 @@ class SweepConfig(eqx.Module):
 
     def __check_init__(self):
         checks = [
-            ("steps_per_period", self.steps_per_period, isinstance(self.steps_per_period, int) and self.steps_per_period >= 4, "an integer >= 4"),
+            ("steps_per_period", self.steps_per_period, _integer(self.steps_per_period) and self.steps_per_period >= 4, "an integer >= 4"),
             ("max_dt", self.max_dt, _finite(self.max_dt) and self.max_dt > 0, "a finite number > 0 (s)"),
             ("settle_time", self.settle_time, _finite(self.settle_time) and self.settle_time >= 0, "a finite number >= 0 (s)"),
-            ("record_revolutions", self.record_revolutions, isinstance(self.record_revolutions, int) and self.record_revolutions >= 1, "an integer >= 1"),
+            ("record_revolutions", self.record_revolutions, _integer(self.record_revolutions) and self.record_revolutions >= 1, "an integer >= 1"),
             ("amplitude_bound", self.amplitude_bound, _finite(self.amplitude_bound) and self.amplitude_bound > 0, "a finite number > 0 (m)"),
         ]
         for name, value, ok, text in checks:
             if not ok:
-                raise ValueError(f"SweepConfig.{name} = {value!r}: must be {text}.")
+                raise InputError(f"SweepConfig.{name} = {value!r}: must be {text}.")
 
     def to_dict(self) -> dict:
         return {
@@ -91,10 +93,21 @@ _RECORD_KEYS = {
 
 
 def _finite(x) -> bool:
+    if isinstance(x, (bool, np.bool_)):  # a boolean is never a number
+        return False
     try:
         return math.isfinite(float(x))
     except (TypeError, ValueError):
         return False
+
+
+def _integer(x) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
+#: Most fixed steps one window (settle or record) may take: 10^4 times the defaults'
+#: ~10^4. Beyond it a run takes days, or the step counts overflow.
+MAX_STEPS_PER_WINDOW = 10**8
 
 
 def step_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
@@ -111,9 +124,16 @@ def step_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
     fastest = np.max(np.maximum(np.maximum(Nb * np.abs(wc), np.abs(speeds)), np.abs(w2)), axis=1)
     dt = np.minimum(config.max_dt, 2 * np.pi / (config.steps_per_period * fastest))
     settle = config.settle_time
+    record = config.record_revolutions * 2 * np.pi / speeds[:, 0]
+    most = max(float(np.max(settle / dt)), float(np.max(record / dt)))
+    if not most <= MAX_STEPS_PER_WINDOW:
+        raise InputError(
+            f"solver settings give {most:.3g} steps in one window (settle_time or record_revolutions "
+            f"over a step of {float(np.min(dt)):.3g} s), more than {MAX_STEPS_PER_WINDOW:.0e}; "
+            "raise max_dt, lower steps_per_period or shorten the windows."
+        )
     n_settle = np.ceil(settle / dt - 1e-9).astype(np.int64)
     dt_settle = np.where(n_settle > 0, settle / np.maximum(n_settle, 1), 0.0)
-    record = config.record_revolutions * 2 * np.pi / speeds[:, 0]
     # even, so that the record window splits into two equal halves
     n_record = (2 * np.ceil(record / (2 * dt) - 1e-9)).astype(np.int64)
     dt_record = record / n_record

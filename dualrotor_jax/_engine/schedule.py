@@ -9,26 +9,53 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._params.errors import InputError
 from .._params.groups import Params
+from .._params.units import ANGULAR_SPEED_HELP, angular_speed
 from .._physics.trig import MAX_ARGUMENT
 from .config import SweepConfig, step_schedule
 
-__all__ = ["check_speeds", "check_physics", "make_schedule"]
+__all__ = ["MAX_SPEEDS", "check_speeds", "check_physics", "make_schedule"]
+
+
+#: Most LP speeds one sweep or study may have (a sanity bound: each speed is a settle
+#: and a record window, about 2 x 10^4 steps at the defaults).
+MAX_SPEEDS = 100_000
+
+
+def _speed_array(speeds) -> np.ndarray:
+    """``speeds`` as a float64 array (rad/s); strings with units (``"100 Hz"``,
+    ``"6000 rpm"``) are read as angular speeds; a boolean is never a speed."""
+    if speeds is None or isinstance(speeds, (str, bytes)):
+        raise InputError(f"speeds = {speeds!r}: expected a list or array of LP speeds ({ANGULAR_SPEED_HELP}).")
+    if isinstance(speeds, np.ndarray) and speeds.dtype.kind in "fiu":
+        return speeds.astype(np.float64)
+    if isinstance(speeds, np.ndarray) and speeds.dtype.kind == "b":
+        raise InputError("speeds: an array of booleans is not a list of speeds.")
+    try:
+        items = list(speeds)
+    except TypeError:
+        raise InputError(f"speeds = {speeds!r}: expected a list or array of LP speeds (rad/s).") from None
+    if len(items) > MAX_SPEEDS:
+        raise InputError(f"speeds: {len(items)} speeds, more than the {MAX_SPEEDS} a study may have; split the range.")
+    return np.asarray([angular_speed(v, name=f"speeds[{i}]") for i, v in enumerate(items)], dtype=np.float64)
 
 
 def check_speeds(speeds) -> np.ndarray:
-    """Validate an LP speed grid (rad/s): 1-D, finite, positive, strictly increasing."""
-    a = np.asarray(speeds, dtype=np.float64) if not isinstance(speeds, np.ndarray) else speeds
+    """Validate an LP speed grid (rad/s): 1-D, finite, positive, strictly increasing,
+    at most :data:`MAX_SPEEDS` long. Numbers are rad/s; strings carry their unit."""
+    a = _speed_array(speeds)
     if a.ndim != 1 or a.size == 0:
-        raise ValueError(f"speeds: expected a non-empty 1-D array of LP speeds (rad/s), got shape {a.shape}.")
-    a = a.astype(np.float64)
+        raise InputError(f"speeds: expected a non-empty 1-D array of LP speeds (rad/s), got shape {a.shape}.")
+    if a.size > MAX_SPEEDS:
+        raise InputError(f"speeds: {a.size} speeds, more than the {MAX_SPEEDS} a study may have; split the range.")
     if not np.all(np.isfinite(a)):
-        raise ValueError("speeds: every LP speed must be finite (rad/s).")
+        raise InputError("speeds: every LP speed must be finite (rad/s).")
     if np.any(a <= 0):
-        raise ValueError(f"speeds: LP speeds must be > 0 rad/s; got {a[a <= 0][0]!r}.")
+        raise InputError(f"speeds: LP speeds must be > 0 rad/s; got {a[a <= 0][0]!r}.")
     if np.any(np.diff(a) <= 0):
         i = int(np.argmax(np.diff(a) <= 0))
-        raise ValueError(
+        raise InputError(
             f"speeds: must be strictly increasing (the run-up order); speeds[{i}] = "
             f"{a[i]!r} is followed by {a[i + 1]!r}."
         )
@@ -42,7 +69,7 @@ def check_physics(batch: Params) -> None:
     bad = (Kb == 0) & (g > 0)
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise ValueError(
+        raise InputError(
             f"member {i}: Kb = 0 with gravity on (g = {g[i]} m/s^2): the HP rotor, held "
             "by k3 at one point, has no tilt stiffness without the bearing and so no "
             "equilibrium under gravity. Set g = 0 for the linear (decoupled) check."
@@ -71,7 +98,7 @@ def _check_phase_range(batch: Params, speeds, settle_s, half_record_s) -> None:
     fastest = np.asarray(speeds) * max(1.0, float(lam.max()))  # |omega_c| lies between omega1 and omega2
     reach = float(np.max(2 * np.pi + fastest * np.maximum(settle_s, half_record_s)))
     if reach > MAX_ARGUMENT:
-        raise ValueError(
+        raise InputError(
             f"windows too long for the speeds: phases reach {reach:.3g} rad within one window, "
             f"beyond {MAX_ARGUMENT:.3g} rad where the phase sine/cosine stays accurate; "
             "shorten settle_time or record_revolutions."

@@ -41,9 +41,9 @@ def stack_params(members) -> Params:
             raise TypeError(f"stack_params: member {i} is {type(m).__name__}, not Params.")
         if m.batch_shape != ():
             raise ValueError(f"stack_params: member {i} is already a batch.")
-    statics = {m.operating.allow_any_lam for m in members}
-    if len(statics) > 1:
-        members = [m.replace(allow_any_lam=True) for m in members]
+    for option, value in (("allow_any_lam", lambda m: m.operating.allow_any_lam), ("allow_out_of_bounds", lambda m: m.allow_out_of_bounds)):
+        if len({value(m) for m in members}) > 1:  # one static value per batch: the opt-in
+            members = [m.replace(**{option: True}) for m in members]
     return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *members)
 
 

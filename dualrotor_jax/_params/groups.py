@@ -22,6 +22,8 @@ import equinox as eqx
 import jax
 import numpy as np
 
+from .bounds import check_bounds
+from .errors import InputError
 from .spec import (
     ParamMeta,
     check_group,
@@ -86,7 +88,7 @@ class BearingParams(eqx.Module):
         if _concrete(self.r_i, self.r_o) and np.any(
             np.asarray(self.r_o) <= np.asarray(self.r_i)
         ):
-            raise ValueError(
+            raise InputError(
                 f"BearingParams: outer race radius r_o = {self.r_o} m must exceed the "
                 f"inner race radius r_i = {self.r_i} m."
             )
@@ -105,7 +107,7 @@ class OperatingParams(eqx.Module):
             and _concrete(self.lam)
             and np.any(np.abs(np.asarray(self.lam)) <= 1)
         ):
-            raise ValueError(
+            raise InputError(
                 f"OperatingParams.lam (speed ratio omega2/omega1) = {self.lam}: must "
                 "satisfy |lam| > 1 (lam > 1 co-rotating, lam < -1 counter-rotating, "
                 "the paper's scope); pass allow_any_lam=True to go outside it."
@@ -134,7 +136,7 @@ class ThermalParams(eqx.Module):
     def __check_init__(self):
         check_group(self)
         if _concrete(self.T_inf) and np.any(np.asarray(self.T_inf) <= -273.15):
-            raise ValueError(
+            raise InputError(
                 f"ThermalParams.T_inf (ambient temperature) = {self.T_inf} degC: must "
                 "be above absolute zero (-273.15 degC)."
             )
@@ -183,23 +185,36 @@ class Params(eqx.Module):
     Leaves are float64 arrays (``Nb``: int64). A single set has scalar leaves; a
     *batch* (see :func:`stack_params`) has leaves of shape ``(n_members,)``.
     Build one with :func:`default_params`; derive variants with :meth:`replace`.
+
+    Every value must lie within its physical bounds (:mod:`~dualrotor_jax._params.bounds`)
+    unless ``allow_out_of_bounds`` (static, default False) opts out, which the
+    parameter record carries into every result.
     """
 
     rotor: RotorParams = eqx.field(default_factory=RotorParams)
     bearing: BearingParams = eqx.field(default_factory=BearingParams)
     operating: OperatingParams = eqx.field(default_factory=OperatingParams)
     thermal: ThermalParams = eqx.field(default_factory=ThermalParams)
+    allow_out_of_bounds: bool = eqx.field(default=False, static=True)
 
     def __check_init__(self):
+        if not isinstance(self.allow_out_of_bounds, (bool, np.bool_)):
+            raise InputError(f"allow_out_of_bounds = {self.allow_out_of_bounds!r}: expected true or false (a boolean).")
+        if not self.allow_out_of_bounds:
+            for gname, group in ((g, getattr(self, g)) for g in _GROUPS):
+                for name, meta in group_meta(type(group)).items():
+                    value = getattr(group, name)
+                    if _concrete(value):
+                        check_bounds(type(group).__name__, name, value, meta.unit, meta.description)
         t, b = self.thermal, self.bearing
         if _concrete(t.d_L, t.d_H, b.r_i, b.r_o):
             if np.any(np.asarray(t.d_L) >= 2 * np.asarray(b.r_i)):
-                raise ValueError(
+                raise InputError(
                     f"ThermalParams.d_L (LP seat bore) = {t.d_L} m must be smaller than "
                     f"the inner race diameter 2 r_i = {2 * b.r_i} m (Eq. 11)."
                 )
             if np.any(np.asarray(t.d_H) <= 2 * np.asarray(b.r_o)):
-                raise ValueError(
+                raise InputError(
                     f"ThermalParams.d_H (HP seat diameter) = {t.d_H} m must exceed the "
                     f"outer race diameter 2 r_o = {2 * b.r_o} m (Eq. 11)."
                 )
@@ -214,15 +229,21 @@ class Params(eqx.Module):
     def replace(self, **overrides) -> Params:
         """A copy with parameters replaced, by field name or paper symbol.
 
-        ``params.replace(lam=1.1, delta0="5 um", Nb=16)``. Strings carry units.
-        ``allow_any_lam=True`` opts in to |lam| <= 1.
+        ``params.replace(lam=1.1, delta0="5 um", Nb=16)``. Strings carry units; a
+        boolean is never a number. The options (booleans only) ``allow_any_lam=True``
+        admits |lam| <= 1 and ``allow_out_of_bounds=True`` values outside the
+        physical bounds.
         """
         per_group: dict[str, dict[str, Any]] = {g: {} for g in _GROUPS}
+        allow_out = self.allow_out_of_bounds
         for key, value in overrides.items():
-            if key == "allow_any_lam":
+            if key in OPTIONS:
                 if not isinstance(value, (bool, np.bool_)):  # "false" is a string, not False
-                    raise ValueError(f"allow_any_lam = {value!r}: expected true or false (a boolean).")
-                per_group["operating"]["allow_any_lam"] = bool(value)
+                    raise InputError(f"{key} = {value!r}: expected true or false (a boolean).")
+                if key == "allow_any_lam":
+                    per_group["operating"]["allow_any_lam"] = bool(value)
+                else:
+                    allow_out = bool(value)
                 continue
             meta = resolve_name(key)
             per_group[meta.group][meta.name] = _coerce(value, meta)
@@ -230,7 +251,7 @@ class Params(eqx.Module):
         for gname, changes in per_group.items():
             group = getattr(self, gname)
             new[gname] = dataclasses.replace(group, **changes) if changes else group
-        return Params(**new)
+        return Params(**new, allow_out_of_bounds=allow_out)
 
     def get(self, name: str):
         """The value of a parameter given by field name or paper symbol."""
@@ -261,15 +282,26 @@ class Params(eqx.Module):
             "description": "admit |lam| <= 1",
             "group": "operating",
         }
+        out["allow_out_of_bounds"] = {
+            "value": self.allow_out_of_bounds,
+            "unit": "-",
+            "symbol": "-",
+            "source": "option",
+            "description": "admit values outside the physical bounds",
+            "group": "options",
+        }
         return out
 
 
+#: The boolean options a parameter set carries beside its values.
+OPTIONS = ("allow_any_lam", "allow_out_of_bounds")
+
+
 def _coerce(value, meta: ParamMeta):
-    if isinstance(value, str):
-        return to_unit(value, meta.unit, name=meta.name)
+    """A number or a string with a unit, in SI; a list of them (a batch's values)."""
     if isinstance(value, (list, tuple)):
-        return [to_unit(v, meta.unit, name=meta.name) for v in value]
-    return value
+        return [to_unit(v, meta.unit, name=f"{meta.name}[{i}]") for i, v in enumerate(value)]
+    return to_unit(value, meta.unit, name=meta.name)
 
 
 # -- names ----------------------------------------------------------------------
@@ -317,7 +349,7 @@ def resolve_name(name: str) -> ParamMeta:
     except KeyError:
         close = difflib.get_close_matches(name, list(_ALIASES), n=3, cutoff=0.5)
         hint = f" Did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
-        raise ValueError(f"unknown parameter {name!r}.{hint}") from None
+        raise InputError(f"unknown parameter {name!r}.{hint}") from None
 
 
 def parameter_table() -> list[ParamMeta]:
@@ -347,22 +379,24 @@ def overrides_of(params: Params, names=None) -> dict:
     ``names`` (field names or paper symbols) records exactly those parameters, in that
     order, under their field names; by default every parameter whose value differs
     from its default, in group order. ``allow_any_lam`` is recorded when it is on or
-    named. Counts (``Nb``) are ints, everything else floats.
+    named, and so is ``allow_out_of_bounds``. Counts (``Nb``) are ints, everything
+    else floats.
     """
     if params.batch_shape != ():
-        raise ValueError("overrides_of: expected one parameter set, not a batch.")
+        raise InputError("overrides_of: expected one parameter set, not a batch.")
     defaults = Params()
+    options = {"allow_any_lam": params.operating.allow_any_lam, "allow_out_of_bounds": params.allow_out_of_bounds}
     if names is None:
         chosen = [m.name for m in parameter_table() if np.any(np.asarray(params.get(m.name)) != np.asarray(defaults.get(m.name)))]
-        allow = params.operating.allow_any_lam
+        recorded = [k for k, on in options.items() if on]
     else:
         names = list(names)
-        chosen = [resolve_name(n).name for n in names if n != "allow_any_lam"]
-        allow = "allow_any_lam" in names or params.operating.allow_any_lam
+        chosen = [resolve_name(n).name for n in names if n not in OPTIONS]
+        recorded = [k for k, on in options.items() if on or k in names]
     out: dict = {}
     for name in chosen:
         value = np.asarray(params.get(name))
         out[name] = int(value) if value.dtype.kind in "iu" else float(value)
-    if allow:
-        out["allow_any_lam"] = bool(params.operating.allow_any_lam)
+    for key in recorded:
+        out[key] = bool(options[key])
     return out

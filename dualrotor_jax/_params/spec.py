@@ -19,6 +19,9 @@ import equinox as eqx
 import jax
 import numpy as np
 
+from .bounds import BOUNDS, Bound, bound_text
+from .errors import InputError
+
 __all__ = ["PARAMETER_SPEC", "ParamMeta", "param_field", "check_group", "document_group", "default_speeds"]
 
 
@@ -42,29 +45,46 @@ class ParamMeta:
     symbol: str
     source: str
     description: str
-    rule: str  # human-readable allowed range
+    rule: str  # name of the rule of the equations (RULES)
+    bounds: Bound  # physical bounds (``_params.bounds``), refused unless opted out
 
     @property
     def calibrated(self) -> bool:
         return self.source.startswith("calibrated")
 
 
-def _as_float(x):
-    if isinstance(x, jax.Array):  # tracers and device arrays pass through untouched
-        return x
-    return np.asarray(x, dtype=np.float64)
+def _numeric(x, where: str) -> np.ndarray:
+    """``x`` as a NumPy array of numbers; a boolean, a string or an object is refused
+    (``np.asarray(True, float)`` would be 1.0: a boolean is never a number)."""
+    a = np.asarray(x) if not isinstance(x, str) else None
+    if a is None or a.dtype.kind not in "fiu":
+        what = "a boolean" if a is not None and a.dtype.kind == "b" else f"{x!r}"
+        raise InputError(
+            f"{where} = {x!r}: expected a number (or an array of numbers), got {what}; "
+            "strings with units go through default_params or Params.replace."
+        )
+    return a
 
 
-def _as_count(x):
-    if isinstance(x, jax.Array):
-        return x
-    a = np.asarray(x)
-    if a.dtype.kind == "f":
-        if not np.all(np.isfinite(a)) or not np.all(a == np.round(a)):
-            raise ValueError(f"expected an integer count, got {x!r}")
-    elif a.dtype.kind not in "iu":
-        raise ValueError(f"expected an integer count, got {x!r}")
-    return a.astype(np.int64)
+def _as_float(where: str):
+    def convert(x):
+        if isinstance(x, jax.Array):  # tracers and device arrays pass through untouched
+            return x
+        return _numeric(x, where).astype(np.float64)
+
+    return convert
+
+
+def _as_count(where: str):
+    def convert(x):
+        if isinstance(x, jax.Array):
+            return x
+        a = _numeric(x, where)
+        if a.dtype.kind == "f" and (not np.all(np.isfinite(a)) or not np.all(a == np.round(a))):
+            raise InputError(f"{where} = {x!r}: expected an integer count.")
+        return a.astype(np.int64)
+
+    return convert
 
 
 # Allowed ranges: name of rule -> (predicate on a numpy array, text for messages).
@@ -74,6 +94,9 @@ RULES: dict[str, tuple[Callable[[np.ndarray], np.ndarray], str]] = {
     "finite": (lambda a: np.ones_like(a, dtype=bool), "a finite number"),
     "count>=3": (lambda a: a >= 3, "an integer >= 3"),
 }
+
+
+_GROUP_CLASS = {"rotor": "RotorParams", "bearing": "BearingParams", "operating": "OperatingParams", "thermal": "ThermalParams"}
 
 
 def param_field(group: str, name: str, rule: str, *, count: bool = False):
@@ -88,11 +111,12 @@ def param_field(group: str, name: str, rule: str, *, count: bool = False):
         source=entry["source"],
         description=entry["description"],
         rule=rule,
+        bounds=BOUNDS[name],
     )
     default = entry["value"]
     return eqx.field(
         default=default,
-        converter=_as_count if count else _as_float,
+        converter=(_as_count if count else _as_float)(f"{_GROUP_CLASS[group]}.{name}"),
         metadata={"param": meta},
     )
 
@@ -127,7 +151,7 @@ def check_group(module) -> None:
         if not np.all(ok):
             bad = a[~ok] if a.ndim else a
             shown = bad.ravel()[0] if np.ndim(bad) else bad
-            raise ValueError(
+            raise InputError(
                 f"{cls.__name__}.{name} ({meta.description}) = {float(shown)!r} "
                 f"{meta.unit}: must be {text}."
             )
@@ -140,7 +164,8 @@ def document_group(cls, intro: str) -> None:
         lines.append(f"{name} : float ({meta.unit})")
         lines.append(
             f"    {meta.description}. Paper symbol: {meta.symbol}. "
-            f"Source: {meta.source}. Allowed: {RULES[meta.rule][1]}."
+            f"Source: {meta.source}. Allowed: {RULES[meta.rule][1]}; physical bounds "
+            f"{bound_text(name, meta.unit)}."
         )
     cls.__doc__ = "\n".join(lines)
 

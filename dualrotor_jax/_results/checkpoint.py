@@ -1,126 +1,220 @@
-"""Checkpoints of a running study: each finished chunk lands in the output file.
+"""Checkpoints of a running study: finished chunks appended to a side file.
 
-While a study runs, its output path holds a *partial* file: the raw per-member
-dynamic outputs of every finished chunk, the study's digest and the package version.
-Each chunk rewrites that file whole, to a temporary name then renamed over it, so a
-process killed at any moment (SIGKILL included) leaves either the previous or the
-new partial file, always readable, never a half-written one. When the study
-completes, the final result replaces the partial file the same way. A resume
-recomputes only the chunks the partial file lacks, and is refused when the study's
-digest or the package version differ from the file's.
+While a study runs, its output path is left alone (it holds the previous result, or
+nothing); the finished chunks go to ``OUT.h5.partial`` beside it. That file is a
+log: a header (the study's digest and record, the package version, the chunk count),
+written whole and renamed into place, then one record per finished chunk, appended
+once and fsynced (its index, its size, the SHA-256 of its bytes, then the raw
+per-member arrays as an ``.npz``). Writing a chunk costs its own size, whatever the
+number of chunks before it.
+
+A process killed at any moment leaves at most a torn last record, which a resume
+cuts off and recomputes; a record whose bytes fail their checksum (damaged or edited)
+is recomputed too, never carried into the result. A resume is refused when the
+study's digest, the package version or the chunk count differ from the header's.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import pathlib
-import tempfile
 
 import numpy as np
 
+from .._params.errors import InputError
 from .._version import __version__
+from .integrity import bytes_digest
 
-__all__ = ["Checkpoint", "CheckpointError", "PARTIAL_SCHEMA", "read_partial"]
+__all__ = ["Checkpoint", "CheckpointError", "PARTIAL_SCHEMA", "PARTIAL_MAGIC", "partial_path", "read_partial", "fsync_folder"]
 
+#: Schema of the HDF5 partial files earlier versions left at the output path.
 PARTIAL_SCHEMA = "dualrotor-jax/partial/1"
+#: First line of a checkpoint side file.
+PARTIAL_MAGIC = b"dualrotor-jax checkpoint/2\n"
+_RECORD = b"chunk "
 
 
-class CheckpointError(ValueError):
-    """A partial file cannot be resumed (other study, other version, damaged)."""
+class CheckpointError(InputError):
+    """A checkpoint cannot be resumed (other study, other version, damaged header)."""
 
 
-def read_partial(path) -> dict | None:
-    """The attrs and finished chunks of a partial file, or ``None`` if ``path`` is
-    not one (a final result, or not a dualrotor-jax file)."""
-    import h5py
+def partial_path(output) -> pathlib.Path:
+    """``OUT.h5.partial`` beside ``OUT.h5``."""
+    p = pathlib.Path(output)
+    return p.with_name(p.name + ".partial")
 
-    p = pathlib.Path(path)
+
+def fsync_folder(folder) -> None:
+    """Make a rename or an unlink in ``folder`` durable."""
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     try:
-        with h5py.File(p, "r") as f:
-            if f.attrs.get("dualrotor_schema") != PARTIAL_SCHEMA:
-                return None
-            attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
-            chunks = {}
-            for name, group in f["chunks"].items():
-                chunks[int(name)] = {k: np.asarray(v) for k, v in group.items()}
-    except OSError as exc:
-        raise CheckpointError(f"{p}: cannot be read ({exc}).") from None
-    return {"attrs": attrs, "chunks": chunks}
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _header(digest: str, n_chunks: int, definition: dict) -> bytes:
+    body = {"study_digest": digest, "dualrotor_jax_version": __version__, "n_chunks": int(n_chunks), "study": definition}
+    text = json.dumps(body, sort_keys=True)
+    return PARTIAL_MAGIC + json.dumps({**body, "header_sha256": bytes_digest(text.encode())}).encode() + b"\n"
+
+
+def _record(index: int, arrays: dict) -> bytes:
+    buf = io.BytesIO()
+    np.savez(buf, **{k: np.asarray(v) for k, v in arrays.items()})
+    payload = buf.getvalue()
+    meta = {"index": int(index), "nbytes": len(payload), "sha256": bytes_digest(payload)}
+    return _RECORD + json.dumps(meta).encode() + b"\n" + payload + b"\n"
+
+
+def _parse_header(data: bytes, path) -> tuple[dict, int]:
+    if not data.startswith(PARTIAL_MAGIC):
+        raise CheckpointError(f"{path}: not a dualrotor-jax checkpoint.")
+    end = data.find(b"\n", len(PARTIAL_MAGIC))
+    try:
+        header = json.loads(data[len(PARTIAL_MAGIC) : end])
+        stored = header.pop("header_sha256")
+        ok = end > 0 and bytes_digest(json.dumps(header, sort_keys=True).encode()) == stored
+    except (ValueError, KeyError, AttributeError, TypeError):
+        ok = False
+    if not ok:
+        raise CheckpointError(f"{path}: the checkpoint's header is damaged.")
+    return header, end + 1
+
+
+def _parse_record(data: bytes, at: int):
+    """``(meta, payload, next offset)`` of the record at ``at``, or ``None`` where the
+    log is torn (a record cut short by a kill, or garbage)."""
+    if not data.startswith(_RECORD, at):
+        return None
+    eol = data.find(b"\n", at)
+    if eol < 0:
+        return None
+    try:
+        meta = json.loads(data[at + len(_RECORD) : eol])
+        n, index = int(meta["nbytes"]), int(meta["index"])
+    except (ValueError, KeyError, TypeError):
+        return None
+    start, stop = eol + 1, eol + 1 + n
+    if n < 0 or stop + 1 > len(data) or data[stop : stop + 1] != b"\n":
+        return None
+    return {**meta, "index": index}, data[start:stop], stop + 1
+
+
+def _arrays(payload: bytes) -> dict:
+    with np.load(io.BytesIO(payload), allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+def read_partial(path, lengths: dict | None = None) -> dict:
+    """A checkpoint's header, its verified chunks ``{index: arrays}``, the indices of
+    damaged records and the byte offset where the intact log ends.
+
+    ``lengths`` (``{index: members}``) also checks each chunk's member count.
+    """
+    data = pathlib.Path(path).read_bytes()
+    header, at = _parse_header(data, path)
+    chunks, damaged = {}, []
+    while at < len(data):
+        parsed = _parse_record(data, at)
+        if parsed is None:
+            break
+        meta, payload, nxt = parsed
+        try:
+            ok = bytes_digest(payload) == meta.get("sha256")
+            arrays = _arrays(payload) if ok else None
+        except (ValueError, OSError, KeyError):
+            ok, arrays = False, None
+        i = meta["index"]
+        if ok and lengths is not None:
+            ok = i in lengths and all(np.shape(a)[:1] == (lengths[i],) for a in arrays.values())
+        if ok:
+            chunks[i] = arrays
+        else:
+            damaged.append(i)
+        at = nxt
+    return {"header": header, "chunks": chunks, "damaged": sorted(set(damaged) - set(chunks)), "end": at, "size": len(data)}
 
 
 class Checkpoint:
-    """The partial output file of one study run.
+    """The checkpoint side file of one study run; :meth:`start` or :meth:`resume` it.
 
     Parameters
     ----------
     path : path-like
-        The study's output file.
+        The side file (:func:`partial_path` of the output).
     digest : str
         Hash of the study definition; a resume must match it.
     n_chunks : int
         Number of chunks of the study.
-    resume : bool
-        Reuse the chunks an existing partial file holds (after checking it belongs
-        to this study and this package version).
+    definition : dict
+        The study's record (kept in the header, for people).
+    lengths : dict, optional
+        ``{chunk index: members}``, to check the chunks a resume reads.
     """
 
-    def __init__(self, path, digest: str, n_chunks: int, *, definition: dict, resume: bool = False):
+    def __init__(self, path, digest: str, n_chunks: int, *, definition: dict, lengths: dict | None = None):
         self.path = pathlib.Path(path)
         self.digest = digest
         self.n_chunks = int(n_chunks)
         self.definition = definition
-        self.version = __version__
+        self.lengths = lengths
         self.chunks: dict[int, dict] = {}
-        if resume and self.path.exists():
-            partial = read_partial(self.path)
-            if partial is None:
-                raise CheckpointError(
-                    f"{self.path}: not the partial file of an interrupted run (a finished "
-                    "result or a foreign file); nothing to resume."
-                )
-            attrs = partial["attrs"]
-            if attrs.get("study_digest") != digest:
-                raise CheckpointError(
-                    f"{self.path}: was written by a different study definition "
-                    f"(digest {attrs.get('study_digest')} != {digest}); refusing to resume. "
-                    "Use --force to start over."
-                )
-            if attrs.get("dualrotor_jax_version") != self.version:
-                raise CheckpointError(
-                    f"{self.path}: was written by dualrotor-jax {attrs.get('dualrotor_jax_version')}, "
-                    f"this is {self.version}; refusing to resume. Use --force to start over."
-                )
-            if int(attrs.get("n_chunks", -1)) != self.n_chunks:
-                raise CheckpointError(f"{self.path}: chunk count differs; refusing to resume.")
-            self.chunks = partial["chunks"]
+        self.damaged: list[int] = []
+
+    def start(self) -> Checkpoint:
+        """A new, empty checkpoint replacing any old one (atomically)."""
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        try:
+            os.write(fd, _header(self.digest, self.n_chunks, self.definition))
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, self.path)
+        fsync_folder(self.path.parent)
+        return self
+
+    def resume(self) -> Checkpoint:
+        """The existing checkpoint, its verified chunks loaded and a torn tail cut off;
+        refused if it belongs to another study, version or chunking."""
+        log = read_partial(self.path, self.lengths)
+        header = log["header"]
+        if header.get("study_digest") != self.digest:
+            raise CheckpointError(
+                f"{self.path}: was written by a different study definition "
+                f"(digest {header.get('study_digest')} != {self.digest}); refusing to resume."
+            )
+        if header.get("dualrotor_jax_version") != __version__:
+            raise CheckpointError(
+                f"{self.path}: was written by dualrotor-jax {header.get('dualrotor_jax_version')}, "
+                f"this is {__version__}; refusing to resume."
+            )
+        if int(header.get("n_chunks", -1)) != self.n_chunks:
+            raise CheckpointError(f"{self.path}: chunk count differs ({header.get('n_chunks')} != {self.n_chunks}); refusing to resume.")
+        self.chunks, self.damaged = log["chunks"], log["damaged"]
+        if log["end"] < log["size"]:  # a torn last record: cut it off before appending
+            os.truncate(self.path, log["end"])
+        return self
 
     def done(self, index: int) -> dict | None:
         return self.chunks.get(index)
 
     def write(self, index: int, arrays: dict) -> None:
-        """Add a finished chunk and rewrite the partial file atomically."""
-        import h5py
-
-        self.chunks[index] = {k: np.asarray(v) for k, v in arrays.items()}
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
-        os.close(fd)
+        """Append a finished chunk (one record, fsynced); earlier records are untouched."""
+        record = _record(index, arrays)
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
         try:
-            with h5py.File(tmp, "w") as f:
-                f.attrs["dualrotor_schema"] = PARTIAL_SCHEMA
-                f.attrs["study_digest"] = self.digest
-                f.attrs["dualrotor_jax_version"] = self.version
-                f.attrs["n_chunks"] = self.n_chunks
-                f.attrs["completed_chunks"] = len(self.chunks)
-                f.attrs["study"] = json.dumps(self.definition)
-                g = f.create_group("chunks")
-                for i, arrs in sorted(self.chunks.items()):
-                    c = g.create_group(str(i))
-                    for k, v in arrs.items():
-                        c.create_dataset(k, data=v)
-                f.flush()
-                os.fsync(f.id.get_vfd_handle())
-            os.replace(tmp, self.path)
-        except BaseException:
-            pathlib.Path(tmp).unlink(missing_ok=True)
-            raise
+            view = memoryview(record)
+            while view:
+                view = view[os.write(fd, view) :]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+    def remove(self) -> None:
+        """Delete the side file (once the final result is in place)."""
+        self.path.unlink(missing_ok=True)
+        fsync_folder(self.path.parent)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._params.errors import InputError
 from .._params.groups import resolve_name
 from .._params.spec import ParamMeta
 from .._params.units import to_unit
@@ -52,27 +53,27 @@ def build_axes(grid: Mapping[str, Sequence]) -> list[StudyAxis]:
     for key, values in grid.items():
         meta = resolve_name(key)
         if meta.name in seen:
-            raise ValueError(f"grid: {key!r} and {seen[meta.name]!r} both name the parameter {meta.name!r}.")
+            raise InputError(f"grid: {key!r} and {seen[meta.name]!r} both name the parameter {meta.name!r}.")
         seen[meta.name] = key
         if isinstance(values, (str, bytes)) or not isinstance(values, (Sequence, np.ndarray)):
-            raise ValueError(f"grid.{key}: expected a list of values, got {values!r}.")
-        vals = [to_unit(v, meta.unit, name=f"grid.{key}") for v in values]
+            raise InputError(f"grid.{key}: expected a list of values, got {values!r}.")
+        vals = [to_unit(v, meta.unit, name=f"grid.{key}[{i}]") for i, v in enumerate(values)]
         if not vals:
-            raise ValueError(f"grid.{key}: empty list of values.")
+            raise InputError(f"grid.{key}: empty list of values.")
         try:
             arr = np.asarray(vals, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"grid.{key}: values must be numbers or strings with units, got {values!r}.") from None
+            raise InputError(f"grid.{key}: values must be numbers or strings with units, got {values!r}.") from None
         if arr.ndim != 1:
-            raise ValueError(f"grid.{key}: expected a flat list of values.")
+            raise InputError(f"grid.{key}: expected a flat list of values.")
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"grid.{key}: every value must be finite, got {values!r}.")
+            raise InputError(f"grid.{key}: every value must be finite, got {values!r}.")
         if len(np.unique(arr)) != len(arr):
             dup = [v for v in arr if np.sum(arr == v) > 1][0]
-            raise ValueError(f"grid.{key}: duplicate value {dup!r} ({meta.unit}).")
+            raise InputError(f"grid.{key}: duplicate value {dup!r} ({meta.unit}).")
         if meta.name == "Nb":
             if not np.all(arr == np.round(arr)):
-                raise ValueError(f"grid.{key}: roller numbers must be integers, got {values!r}.")
+                raise InputError(f"grid.{key}: roller numbers must be integers, got {values!r}.")
             vals = tuple(int(v) for v in arr)
         else:
             vals = tuple(float(v) for v in arr)

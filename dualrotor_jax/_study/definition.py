@@ -11,6 +11,7 @@ Its :meth:`~StudyDefinition.to_record` is what a result stores in ``attrs["study
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 from collections.abc import Mapping, Sequence
@@ -20,15 +21,18 @@ import numpy as np
 
 from .._engine.config import SweepConfig
 from .._engine.schedule import check_speeds
+from .._params.errors import InputError
 from .._params.groups import Params, default_params, overrides_of
-from .._thermal.response import check_thermal_method
+from .._results.dataset import VARIABLES
+from .._thermal.response import THERMAL_VARIABLES, check_thermal_method
 from .._version import __version__
 from .axes import MODES, StudyAxis, axis_points, build_axes
+from .size import check_size
 
 __all__ = ["StudyDefinition", "define_study", "GridPointError"]
 
 
-class GridPointError(ValueError):
+class GridPointError(InputError):
     """A grid value that is not a valid parameter value about the study's base;
     ``key`` is the axis."""
 
@@ -157,40 +161,65 @@ class StudyDefinition:
         return run_study(self, **options)
 
 
+#: What a study can plot: every result variable that is a function of speed and
+#: direction (``[plot] vars``, ``dualrotor run --plot``).
+PLOTTABLE = tuple(v for v in VARIABLES if v not in ("steps_per_speed", "dt_settle", "dt_record")) + tuple(THERMAL_VARIABLES)
+
+
 def _check_int(name: str, value, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}.")
+        raise InputError(f"{name}: expected an integer >= {minimum}, got {value!r}.")
     return int(value)
 
 
-def _check_base(params, overrides) -> tuple[Params, dict]:
+def _check_plot_vars(plot_vars) -> tuple:
+    if isinstance(plot_vars, str) or not all(isinstance(v, str) for v in plot_vars):
+        raise InputError(f"plot_vars: expected a list of variable names, got {plot_vars!r}.")
+    for v in plot_vars:
+        if v not in PLOTTABLE:
+            close = difflib.get_close_matches(v, PLOTTABLE, n=1, cutoff=0.5)
+            hint = f" Did you mean {close[0]!r}?" if close else f" Plottable: {', '.join(PLOTTABLE)}."
+            raise InputError(f"plot_vars: no result variable {v!r}.{hint}")
+    return tuple(plot_vars)
+
+
+def _check_base(params, overrides, allow_out_of_bounds) -> tuple[Params, dict]:
     if params is not None and overrides:
-        raise ValueError("give either params= (a Params set) or overrides= (names and values), not both.")
+        raise InputError("give either params= (a Params set) or overrides= (names and values), not both.")
+    if not isinstance(allow_out_of_bounds, (bool, np.bool_)):
+        raise InputError(f"allow_out_of_bounds = {allow_out_of_bounds!r}: expected true or false (a boolean).")
     if params is None:
         if not isinstance(overrides, Mapping):
             raise TypeError(f"overrides: expected a mapping of parameter names to values, got {type(overrides).__name__}.")
+        if allow_out_of_bounds:  # before the overrides, which it admits
+            overrides = {"allow_out_of_bounds": True, **overrides}
         base = default_params(**overrides)
         return base, overrides_of(base, names=list(overrides))
     if not isinstance(params, Params) or params.batch_shape != ():
         raise TypeError("params: expected one Params set (the base of the study).")
+    if allow_out_of_bounds:
+        params = params.replace(allow_out_of_bounds=True)
     return params, overrides_of(params)
 
 
-def _check_points(base: Params, axes: Sequence[StudyAxis], mode: str) -> None:
+def _check_points(base: Params, axes: Sequence[StudyAxis]) -> None:
     """Every grid value must be a valid parameter value about this base (errors name
-    the point), and zip lists must pair up."""
-    if mode == "zip" and axes:
-        lengths = {a.name: len(a.values) for a in axes}
-        if len(set(lengths.values())) > 1:
-            raise ValueError(f"grid: zip mode needs lists of equal length, got {lengths}.")
-    if mode == "one-at-a-time" and not axes:
-        raise ValueError("grid: one-at-a-time mode needs at least one parameter.")
+    the point)."""
     for a in axes:
         for point in axis_points([a]):
             try:
                 base.replace(**point)
-            except ValueError as exc:
+            except InputError as exc:
                 raise GridPointError(a.name, f"grid point {point}: {exc}") from None
+
+
+def _check_mode(mode: str, axes: Sequence[StudyAxis]) -> None:
+    if mode == "zip" and axes:
+        lengths = {a.name: len(a.values) for a in axes}
+        if len(set(lengths.values())) > 1:
+            raise InputError(f"grid: zip mode needs lists of equal length, got {lengths}.")
+    if mode == "one-at-a-time" and not axes:
+        raise InputError("grid: one-at-a-time mode needs at least one parameter.")
 
 
 def define_study(
@@ -207,14 +236,19 @@ def define_study(
     description: str = "",
     plot_vars: Sequence[str] = (),
     source: str = "",
+    allow_out_of_bounds: bool = False,
 ) -> StudyDefinition:
     """Validate a study's parts into a :class:`StudyDefinition` (the one place a study
     is validated). ``params`` (a base set) or ``overrides`` (of the defaults, by
     name or symbol, values with units) give the base; the other arguments are those
-    of :func:`~dualrotor_jax.run_study`. Raises ``ValueError``/``TypeError`` naming
-    the argument."""
+    of :func:`~dualrotor_jax.run_study`; ``allow_out_of_bounds=True`` admits base and
+    grid values outside the physical bounds (:mod:`~dualrotor_jax._params.bounds`)
+    and is recorded with the overrides. The size of the results is checked from the
+    axis lengths before any grid point is built. Raises
+    :class:`~dualrotor_jax.InputError` (a ``ValueError``) or ``TypeError`` naming the
+    argument."""
     if not isinstance(mode, str) or mode not in MODES:
-        raise ValueError(f"mode: {mode!r} is not one of {', '.join(MODES)}.")
+        raise InputError(f"mode: {mode!r} is not one of {', '.join(MODES)}.")
     chunk_size = _check_int("chunk_size", chunk_size, 1)
     thermal_method = check_thermal_method(thermal_method)
     config = SweepConfig() if config is None else config
@@ -222,15 +256,16 @@ def define_study(
         raise TypeError(f"config: expected SweepConfig, got {type(config).__name__}.")
     for label, text in (("name", name), ("description", description)):
         if not isinstance(text, str):
-            raise TypeError(f"{label}: expected a string, got {text!r}.")
-    if isinstance(plot_vars, str) or not all(isinstance(v, str) for v in plot_vars):
-        raise ValueError(f"plot_vars: expected a list of variable names, got {plot_vars!r}.")
+            raise InputError(f"{label}: expected a string, got {text!r}.")
+    plot_vars = _check_plot_vars(plot_vars)
     speeds = check_speeds(speeds)
-    base, recorded = _check_base(params, {} if overrides is None else overrides)
+    base, recorded = _check_base(params, {} if overrides is None else overrides, allow_out_of_bounds)
     axes = tuple(build_axes(grid))
-    _check_points(base, axes, mode)
+    _check_mode(mode, axes)
+    check_size(mode, axes, speeds.size)  # from the axis lengths: nothing built yet
+    _check_points(base, axes)
     return StudyDefinition(
         name=name, mode=mode, axes=axes, speeds=speeds, base=base, overrides=recorded, config=config,
         chunk_size=chunk_size, thermal_method=thermal_method, description=description,
-        plot_vars=tuple(plot_vars), source=str(source),
+        plot_vars=plot_vars, source=str(source),
     )

@@ -10,17 +10,17 @@ own, and a grid point equal to the base (e.g. e1 = 3 um on an e1 axis whose base
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._params.batch import stack_params
+from .._params.errors import InputError
 from .._params.groups import Params
 from .axes import StudyAxis, axis_points
 from .definition import StudyDefinition
 
-__all__ = ["StudyView", "StudyPlan", "plan_study", "estimate_memory"]
+__all__ = ["StudyView", "StudyPlan", "plan_study", "chunk_lengths"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,12 @@ class StudyPlan:
         return self.members.batch_shape[0]
 
 
+def chunk_lengths(n_members: int, chunk_size: int) -> dict[int, int]:
+    """``{chunk index: members}`` of ``n_members`` integrated ``chunk_size`` at a time."""
+    size = min(chunk_size, n_members)
+    return {i: min(size, n_members - start) for i, start in enumerate(range(0, n_members, size))}
+
+
 def _dynamic_points(study: StudyDefinition) -> list[tuple[str, tuple, list[dict]]]:
     axes = study.axes
     if study.mode == "one-at-a-time":
@@ -72,14 +78,15 @@ def _member_params(base: Params, points: list[dict]) -> list[Params]:
     for ov in points:
         try:
             out.append(base.replace(**ov) if ov else base)
-        except ValueError as exc:
-            raise ValueError(f"grid point {ov}: {exc}") from None
+        except InputError as exc:
+            raise InputError(f"grid point {ov}: {exc}") from None
     return out
 
 
 def plan_study(study: StudyDefinition) -> StudyPlan:
     """The views and distinct members of ``study``, every member and every thermal
-    combination validated, the results' size checked: before anything is compiled."""
+    combination validated, before anything is compiled (the results' size was
+    checked from the axis lengths by :func:`~dualrotor_jax._study.definition.define_study`)."""
     base = study.base
     keys: dict[str, int] = {}
     points: list[dict] = []
@@ -94,31 +101,9 @@ def plan_study(study: StudyDefinition) -> StudyPlan:
                 points.append(p)
             index.append(keys[key])
         views.append(StudyView(name=name, axes=tuple(axes), members=tuple(index)))
-    n_thermal = max(int(np.prod([len(a.values) for a in v.thermal_axes])) for v in views)
-    estimate_memory(len(points), n_thermal, study.speeds.size)
     members = _member_params(base, points)
     for view in views:  # thermal values are validated too
         _member_params(base, axis_points(view.thermal_axes))
     return StudyPlan(views=tuple(views), members=stack_params(members))
 
 
-#: Bytes of results per (member, thermal combination, speed, direction): about 40
-#: float64 variables.
-_BYTES_PER_POINT = 40 * 8
-
-
-def estimate_memory(n_members: int, n_thermal: int, n_speeds: int, *, limit: float | None = None) -> int:
-    """Refuse a study whose results would not fit in memory (before running)."""
-    need = n_members * n_thermal * n_speeds * 2 * _BYTES_PER_POINT
-    if limit is None:
-        try:
-            limit = 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-        except (ValueError, OSError, AttributeError):  # pragma: no cover
-            limit = 8e9
-    if need > limit:
-        raise ValueError(
-            f"the study's results would take about {need / 1e9:.1f} GB "
-            f"({n_members} dynamic members x {n_thermal} thermal combinations x {n_speeds} speeds x 2 directions), "
-            f"more than the {limit / 1e9:.1f} GB allowed (half this machine's memory); split the grid."
-        )
-    return need

@@ -9,16 +9,18 @@ value (broadcasting). The dynamic members are integrated as a batch in chunks of
 last chunk is padded), with a step schedule common to the whole study.
 
 The flow: :func:`~dualrotor_jax._study.definition.define_study` validates once,
-:func:`~dualrotor_jax._study.plan.plan_study` finds the members,
-:func:`integrate_members` integrates them (checkpointed, on an executor),
-:mod:`~dualrotor_jax._study.assemble` labels the result, and the result is saved.
+:func:`~dualrotor_jax._study.plan.plan_study` finds the members and the step schedule
+is checked, :class:`~dualrotor_jax._study.output.StudyOutput` reserves the output and
+decides between start and resume, :func:`integrate_members` integrates the chunks
+(checkpointed, on an executor), :mod:`~dualrotor_jax._study.assemble` labels the
+result, and the result replaces the output whole.
 """
 
 from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -28,13 +30,12 @@ from .._engine.schedule import check_physics, make_schedule
 from .._engine.x64 import float64
 from .._params.batch import pad_batch, take_members
 from .._params.groups import Params
-from .._results.checkpoint import Checkpoint
 from .._results.dataset import sweep_dataset
-from .._results.files import check_output_path, save
 from .assemble import study_attrs, view_dataset
 from .definition import StudyDefinition, define_study
 from .executor import resolve_executor
-from .plan import StudyPlan, plan_study
+from .output import StudyOutput
+from .plan import StudyPlan, chunk_lengths, plan_study
 
 __all__ = ["run_study", "integrate_members", "n_chunks"]
 
@@ -48,7 +49,7 @@ def _progress(total: int, enabled: bool | None, desc: str):
 
 
 def n_chunks(n_members: int, chunk_size: int) -> int:
-    return (n_members + min(chunk_size, n_members) - 1) // min(chunk_size, n_members)
+    return len(chunk_lengths(n_members, chunk_size))
 
 
 def _chunk_tasks(members: Params, schedule: dict, config: SweepConfig, size: int, checkpoint) -> tuple[dict, dict]:
@@ -91,7 +92,7 @@ def integrate_members(
     n = members.batch_shape[0]
     size = min(chunk_size, n)
     outs, tasks = _chunk_tasks(members, schedule, config, size, checkpoint)
-    lengths = {i: min(size, n - i * size) for i in range(n_chunks(n, chunk_size))}
+    lengths = chunk_lengths(n, chunk_size)
     executor = resolve_executor(executor)
 
     with _progress(len(lengths), progress, "dynamics") as bar:
@@ -130,17 +131,6 @@ def _assemble(study: StudyDefinition, plan: StudyPlan, members_ds: xr.Dataset):
     return result
 
 
-def _open_checkpoint(study: StudyDefinition, plan: StudyPlan, output, *, resume: bool, overwrite: bool):
-    output = check_output_path(output)
-    if output.exists() and not (resume or overwrite):
-        raise ValueError(f"{output} exists; pass overwrite=True (--force) to replace it or resume=True (--resume).")
-    checkpoint = Checkpoint(
-        output, study.digest(), n_chunks(plan.n_members, study.chunk_size),
-        definition=study.to_record(), resume=resume,
-    )
-    return output, checkpoint
-
-
 @float64
 def run_study(
     grid: Mapping[str, Sequence] | StudyDefinition,
@@ -159,14 +149,15 @@ def run_study(
     overwrite: bool = False,
     executor=None,
     threads: int | None = None,
+    report: Callable[[str], None] | None = None,
 ):
     """Run a whole parametric study in one call.
 
     ``run_study(grid, speeds, ...)`` defines the study from Python arguments;
     ``run_study(study, ...)`` runs a :class:`StudyDefinition` as it is (from
     :func:`~dualrotor_jax.read_study` or :func:`~dualrotor_jax.define_study`; then
-    only ``progress``, ``output``, ``resume``, ``overwrite``, ``executor`` and
-    ``threads`` apply).
+    only ``progress``, ``output``, ``resume``, ``overwrite``, ``executor``,
+    ``threads`` and ``report`` apply).
 
     Parameters
     ----------
@@ -194,13 +185,18 @@ def run_study(
     name, description : str
         The study's name and description, recorded in the result.
     output : path-like, optional
-        Write the result there (HDF5, atomically), and checkpoint every finished
-        chunk there while running, so that an interrupted run can be resumed.
+        Write the result there (HDF5, verified, atomically) and, while running,
+        append every finished chunk to the checkpoint ``OUT.h5.partial`` beside it,
+        so that an interrupted run can be resumed. The output is reserved for the
+        run (``OUT.h5.lock``) and only ever replaced by the complete result.
     resume : bool
-        With ``output``: reuse the chunks of an interrupted run of the same study
-        (refused if the study definition or the package version differ).
+        With ``output``: resume or start. Reuse the verified chunks of an
+        interrupted run of the same study (refused if the study definition or the
+        package version differ), start where there is none, return the file where
+        it already holds this study's complete result.
     overwrite : bool
-        With ``output``: replace an existing file (never done silently).
+        With ``output``: replace an existing file, once the new result is complete
+        (never done silently), and discard a checkpoint not resumed.
     executor : optional
         Where the chunks run: ``None`` (this process), a ``distributed.Client``, a
         Dask scheduler address, or a number of local worker processes. Results are
@@ -208,6 +204,10 @@ def run_study(
     threads : int, optional
         In this process: threads each chunk is split over (default 1, or
         ``$DUALROTOR_THREADS``); results do not depend on it. Dask workers run one.
+    report : callable, optional
+        Receives one line for each decision about the output (started, resumed with
+        k of n chunks, already complete, damaged chunks recomputed, a stale lock
+        taken over); default: the ``dualrotor_jax`` logger at INFO.
 
     Returns
     -------
@@ -227,9 +227,21 @@ def run_study(
             thermal_method=thermal_method, name=name, description=description,
         )
     plan = plan_study(study)
-    checkpoint = None
-    if output is not None:
-        output, checkpoint = _open_checkpoint(study, plan, output, resume=resume, overwrite=overwrite)
+    check_physics(plan.members)
+    make_schedule(plan.members, study.speeds, study.config)  # steps and phases checked before any file
+    if output is None:
+        return _run(study, plan, None, progress=progress, executor=executor, threads=threads)
+    lengths = chunk_lengths(plan.n_members, study.chunk_size)
+    with StudyOutput(output, study, lengths, resume=resume, overwrite=overwrite, report=report) as out:
+        if out.action == "complete":
+            return out.existing
+        result = _run(study, plan, out.checkpoint, progress=progress, executor=executor, threads=threads)
+        out.publish(result)
+    return result
+
+
+def _run(study: StudyDefinition, plan: StudyPlan, checkpoint, *, progress, executor, threads):
+    """Integrate the plan's members (on ``executor``, into ``checkpoint``) and assemble the result."""
     runner = resolve_executor(executor, threads=threads)
     try:
         members_ds = integrate_members(
@@ -239,7 +251,4 @@ def run_study(
     finally:
         if runner is not executor:
             runner.close()
-    result = _assemble(study, plan, members_ds)
-    if output is not None:
-        save(result, output)
-    return result
+    return _assemble(study, plan, members_ds)

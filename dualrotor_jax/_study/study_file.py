@@ -5,12 +5,13 @@
     [study]
     name = "fig15-clearance"
     mode = "product"            # or "zip", "one-at-a-time"
+    allow_out_of_bounds = false # true admits values outside the physical bounds
     [grid]
     delta0 = ["3 um", "5 um", "8 um", "10 um"]
     [speeds]
     start = "400 rad/s"
     stop = "1400 rad/s"
-    step = "10 rad/s"           # or: values = [400, 410, ...]
+    step = "10 rad/s"           # or: values = [400, 410, ...]; also "rpm", "Hz" (x 2 pi)
     [params]                    # overrides of the defaults, by name or paper symbol
     lam = 1.2
     [solver]                    # optional overrides of SweepConfig
@@ -20,7 +21,9 @@
 
 Files are parsed with :mod:`tomllib` only (no code is ever evaluated). Every
 problem is reported as one :class:`StudyFileError` line naming the file, the
-section and the key, before anything is compiled.
+section and the key, before anything is compiled. Values are never coerced across
+types: a boolean is not a number, a string is not a boolean, a float is not an
+integer; numbers are SI (speeds rad/s), strings carry units.
 """
 
 from __future__ import annotations
@@ -32,18 +35,19 @@ import tomllib
 import numpy as np
 
 from .._engine.config import SweepConfig
-from .._engine.schedule import check_speeds
-from .._params.groups import default_params
+from .._engine.schedule import MAX_SPEEDS, check_speeds
+from .._params.errors import InputError
+from .._params.groups import OPTIONS, default_params
 from .._params.spec import default_speeds
-from .._params.units import to_unit
+from .._params.units import angular_speed, to_unit
 from .._thermal.response import check_thermal_method
 from .axes import MODES, build_axes
-from .definition import GridPointError, StudyDefinition, define_study
+from .definition import GridPointError, StudyDefinition, _check_plot_vars, define_study
 
 __all__ = ["StudyDefinition", "StudyFileError", "read_study", "parse_study", "default_study"]
 
 _SECTIONS = {
-    "study": {"name", "mode", "description", "chunk_size", "thermal_method"},
+    "study": {"name", "mode", "description", "chunk_size", "thermal_method", "allow_out_of_bounds"},
     "grid": None,  # parameter names, checked separately
     "speeds": {"start", "stop", "step", "values"},
     "params": None,
@@ -54,12 +58,12 @@ _SOLVER_UNITS = {"max_dt": "s", "settle_time": "s", "amplitude_bound": "m"}
 _SOLVER_INTS = {"steps_per_period", "record_revolutions"}
 
 
-class StudyFileError(ValueError):
+class StudyFileError(InputError):
     """A study file is invalid; the message is one line naming file, section and key."""
 
 
 def _suggest(word, choices) -> str:
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.5)
+    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.5)
     return f" Did you mean {close[0]!r}?" if close else ""
 
 
@@ -67,48 +71,57 @@ def _err(path, where, msg) -> StudyFileError:
     return StudyFileError(f"{path}: {where}: {msg}")
 
 
+def _within(path, where: str, parse, *args):
+    """``parse(*args)``, any refusal re-raised as one line naming ``where``."""
+    try:
+        return parse(*args)
+    except InputError as exc:
+        raise _err(path, where, str(exc)) from None
+
+
+def _speed_range(path, sec: dict) -> np.ndarray:
+    """``start``/``stop``/``step`` (``stop`` included), counted before anything is allocated."""
+    missing = {"start", "stop", "step"} - set(sec)
+    if missing:
+        raise _err(path, "[speeds]", f"missing {', '.join(sorted(missing))} (or give 'values').")
+    start, stop, step = (
+        _within(path, f"[speeds] {k}", lambda k=k: angular_speed(sec[k], name=f"speeds.{k}")) for k in ("start", "stop", "step")
+    )
+    for k, v in (("start", start), ("stop", stop), ("step", step)):
+        if not np.isfinite(v):
+            raise _err(path, f"[speeds] {k}", f"expected a finite speed, got {sec[k]!r}.")
+    if step <= 0:
+        raise _err(path, "[speeds] step", f"must be > 0, got {sec['step']!r}.")
+    if stop < start:
+        raise _err(path, "[speeds]", f"stop ({sec['stop']!r}) is below start ({sec['start']!r}).")
+    count = np.floor((stop - start) / step + 1e-9) + 1
+    if not count <= MAX_SPEEDS:
+        raise _err(path, "[speeds]", f"start, stop and step give {count:.3g} speeds, more than the {MAX_SPEEDS} a study may have.")
+    return start + step * np.arange(int(count))
+
+
 def _parse_speeds(path, sec: dict) -> np.ndarray:
-    keys = set(sec)
-    if "values" in keys:
-        if keys - {"values"}:
+    if "values" in sec:
+        if set(sec) - {"values"}:
             raise _err(path, "[speeds]", "give either 'values' or 'start'/'stop'/'step', not both.")
         vals = sec["values"]
         if not isinstance(vals, list) or not vals:
-            raise _err(path, "[speeds] values", "expected a non-empty list of speeds.")
-        speeds = np.array([to_unit(v, "rad/s", name="speeds.values") for v in vals], dtype=np.float64)
-    else:
-        missing = {"start", "stop", "step"} - keys
-        if missing:
-            raise _err(path, "[speeds]", f"missing {', '.join(sorted(missing))} (or give 'values').")
-        start, stop, step = (to_unit(sec[k], "rad/s", name=f"speeds.{k}") for k in ("start", "stop", "step"))
-        for k, v in (("start", start), ("stop", stop), ("step", step)):
-            if not isinstance(v, (int, float)) or not np.isfinite(v):
-                raise _err(path, f"[speeds] {k}", f"expected a speed, got {sec[k]!r}.")
-        if step <= 0:
-            raise _err(path, "[speeds] step", f"must be > 0, got {sec['step']!r}.")
-        if stop < start:
-            raise _err(path, "[speeds]", f"stop ({sec['stop']!r}) is below start ({sec['start']!r}).")
-        n = int(np.floor((stop - start) / step + 1e-9)) + 1
-        speeds = start + step * np.arange(n)
-    try:
-        return check_speeds(speeds)
-    except ValueError as exc:
-        raise _err(path, "[speeds]", str(exc)) from None
+            raise _err(path, "[speeds] values", f"expected a non-empty list of speeds, got {vals!r}.")
+        return _within(path, "[speeds] values", check_speeds, vals)
+    return _within(path, "[speeds]", check_speeds, _speed_range(path, sec))
 
 
 def _parse_solver(path, sec: dict) -> dict:
     out = {}
     for key, value in sec.items():
+        where = f"[solver] {key}"
         if key in _SOLVER_INTS:
             if not isinstance(value, int) or isinstance(value, bool):
-                raise _err(path, f"[solver] {key}", f"expected an integer, got {value!r}.")
+                raise _err(path, where, f"expected an integer, got {value!r}.")
             out[key] = value
         else:
-            out[key] = float(to_unit(value, _SOLVER_UNITS[key], name=f"solver.{key}"))
-    try:
-        SweepConfig(**out)
-    except ValueError as exc:
-        raise _err(path, "[solver]", str(exc)) from None
+            out[key] = float(_within(path, where, lambda: to_unit(value, _SOLVER_UNITS[key], name=f"solver.{key}")))
+        _within(path, where, lambda: SweepConfig(**{key: out[key]}))
     return out
 
 
@@ -117,7 +130,7 @@ def _check_sections(path, raw: dict) -> None:
         if sec not in _SECTIONS:
             raise _err(path, f"[{sec}]", f"unknown section.{_suggest(sec, _SECTIONS)}")
         if not isinstance(value, dict):
-            raise _err(path, sec, "expected a [section] table.")
+            raise _err(path, f"[{sec}]", f"expected a table, got {value!r}.")
         allowed = _SECTIONS[sec]
         if allowed is not None:
             for key in value:
@@ -126,31 +139,50 @@ def _check_sections(path, raw: dict) -> None:
 
 
 def _parse_options(path, study: dict) -> dict:
-    """The [study] table: name, mode, description, chunk_size, thermal_method."""
+    """The [study] table: name, mode, description, chunk_size, thermal_method, allow_out_of_bounds."""
     name = study.get("name", pathlib.Path(path).stem)
-    if not isinstance(name, str) or not name:
-        raise _err(path, "[study] name", "expected a non-empty string.")
+    if not isinstance(name, str) or not name.strip() or not name.isprintable():
+        raise _err(path, "[study] name", f"expected a non-empty one-line string, got {name!r}.")
     mode = study.get("mode", "product")
-    if mode not in MODES:
-        raise _err(path, "[study] mode", f"{mode!r} is not one of {', '.join(MODES)}.{_suggest(str(mode), MODES)}")
+    if not isinstance(mode, str) or mode not in MODES:
+        raise _err(path, "[study] mode", f"{mode!r} is not one of {', '.join(MODES)}.{_suggest(mode, MODES)}")
     chunk = study.get("chunk_size", 64)
     if not isinstance(chunk, int) or isinstance(chunk, bool) or chunk < 1:
         raise _err(path, "[study] chunk_size", f"expected an integer >= 1, got {chunk!r}.")
-    try:
-        method = check_thermal_method(study.get("thermal_method", "direct"))
-    except ValueError as exc:
-        raise _err(path, "[study] thermal_method", str(exc)) from None
+    method = _within(path, "[study] thermal_method", check_thermal_method, study.get("thermal_method", "direct"))
     description = study.get("description", "")
     if not isinstance(description, str):
         raise _err(path, "[study] description", f"expected a string, got {description!r}.")
-    return {"name": name, "mode": mode, "chunk_size": chunk, "thermal_method": method, "description": description}
+    allow = study.get("allow_out_of_bounds", False)
+    if not isinstance(allow, bool):
+        raise _err(path, "[study] allow_out_of_bounds", f"expected true or false, got {allow!r}.")
+    return {
+        "name": name, "mode": mode, "chunk_size": chunk, "thermal_method": method, "description": description,
+        "allow_out_of_bounds": allow,
+    }
 
 
-def _parse_section(path, where: str, parse, *args):
-    try:
-        return parse(*args)
-    except ValueError as exc:
-        raise _err(path, where, str(exc)) from None
+def _parse_params(path, sec: dict, allow_out_of_bounds: bool) -> dict:
+    """The [params] overrides, each key checked alone (so that the error names it),
+    then all together (rules that tie parameters, e.g. r_o > r_i)."""
+    options = {k: v for k, v in sec.items() if k in OPTIONS}
+    for key, value in options.items():
+        if not isinstance(value, bool):  # "false" is a string, not false
+            raise _err(path, f"[params] {key}", f"expected true or false, got {value!r}.")
+    if allow_out_of_bounds:
+        options["allow_out_of_bounds"] = True
+    for key, value in sec.items():
+        if isinstance(value, (list, dict)):
+            raise _err(path, f"[params] {key}", f"expected one value, got {value!r}; vary a parameter in [grid].")
+        _within(path, f"[params] {key}", lambda: default_params(**{**options, key: value}))
+    _within(path, "[params]", lambda: default_params(**{**sec, **options}))
+    return dict(sec)
+
+
+def _parse_grid(path, grid: dict) -> dict:
+    for key, values in grid.items():
+        _within(path, f"[grid] {key}", build_axes, {key: values})
+    return grid
 
 
 def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
@@ -158,21 +190,22 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
     is one :class:`StudyFileError` naming the file, the section and the key."""
     _check_sections(path, raw)
     options = _parse_options(path, raw.get("study", {}))
-    _parse_section(path, "[grid]", build_axes, raw.get("grid", {}))
-    overrides = dict(raw.get("params", {}))
-    _parse_section(path, "[params]", lambda: default_params(**overrides))
+    grid = _parse_grid(path, raw.get("grid", {}))
+    overrides = _parse_params(path, raw.get("params", {}), options["allow_out_of_bounds"])
     speeds = _parse_speeds(path, raw["speeds"]) if "speeds" in raw else default_speeds()
     config = SweepConfig(**_parse_solver(path, raw.get("solver", {})))
     plot_vars = raw.get("plot", {}).get("vars", [])
-    if not isinstance(plot_vars, list) or not all(isinstance(v, str) for v in plot_vars):
-        raise _err(path, "[plot] vars", "expected a list of variable names.")
+    if not isinstance(plot_vars, list):
+        raise _err(path, "[plot] vars", f"expected a list of variable names, got {plot_vars!r}.")
+    _within(path, "[plot] vars", _check_plot_vars, plot_vars)
     try:  # every grid value must also be a valid parameter value about this base
         return define_study(
-            raw.get("grid", {}), speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars),
-            source=str(path), **options,
+            grid, speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars), source=str(path), **options,
         )
     except GridPointError as exc:
         raise _err(path, f"[grid] {exc.key}", str(exc)) from None
+    except InputError as exc:  # what is left concerns the grid as a whole: zip lengths, size
+        raise _err(path, "[grid]", str(exc)) from None
 
 
 def read_study(path) -> StudyDefinition:

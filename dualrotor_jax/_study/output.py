@@ -1,0 +1,168 @@
+"""The output file of a study run: reserved, checkpointed beside it, replaced only whole.
+
+For the whole run the output is reserved (``OUT.h5.lock``, see
+:mod:`~dualrotor_jax._results.lock`): a second run on it is refused while the first
+is alive. Finished chunks go to ``OUT.h5.partial`` (see
+:mod:`~dualrotor_jax._results.checkpoint`); the output path itself is only ever
+replaced by the complete, verified result (:func:`~dualrotor_jax._results.files.save`),
+after which the checkpoint is removed. So the output path holds, at every moment, its
+previous content or the complete new result.
+
+What a run may do with what it finds (``resume``: reuse a checkpoint of this study;
+``overwrite``: replace an existing output, discard a checkpoint it does not resume):
+
+============================  ===================  ====================================
+found                         plain / ``overwrite``  ``resume``
+============================  ===================  ====================================
+nothing                       start                start (and says so)
+a checkpoint of this study    refused / discarded  resume from it (says which chunks)
+another study's checkpoint    refused / discarded  refused / discarded with ``overwrite``
+this study's complete result  refused / replaced   nothing to run: the result is read
+another result or file        refused / replaced   refused / replaced with ``overwrite``
+============================  ===================  ====================================
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import pathlib
+from collections.abc import Callable
+
+from .._params.errors import InputError
+from .._results.checkpoint import Checkpoint, CheckpointError, partial_path
+from .._results.files import SCHEMA, ResultFileError, check_output_path, load, result_attrs, save
+from .._results.lock import OutputLock
+from .definition import StudyDefinition
+
+__all__ = ["StudyOutput", "check_not_an_input"]
+
+LOG = logging.getLogger(__name__)
+
+
+def check_not_an_input(output: pathlib.Path, inputs) -> None:
+    """Refuse an output path that is one of the run's inputs (the study file)."""
+    for given in inputs:
+        if not given:
+            continue
+        p = pathlib.Path(given).expanduser()
+        same = p.resolve() == output or (p.exists() and output.exists() and os.path.samefile(p, output))
+        if same:
+            raise InputError(f"output {str(output)!r} is the study file {str(given)!r} itself; choose another -o.")
+
+
+def _state(output: pathlib.Path, digest: str):
+    """``(state, result)``: ``"absent"``, ``"same"`` (this study's complete, verified
+    result, returned), ``"damaged"`` (this study's, failing its checksums) or ``"other"``."""
+    if not output.exists():
+        return "absent", None
+    try:
+        attrs, _ = result_attrs(output)
+    except Exception:  # not HDF5 at all: another file
+        return "other", None
+    if attrs.get("dualrotor_schema") != SCHEMA or attrs.get("study_digest") != digest:
+        return "other", None
+    try:
+        return "same", load(output)
+    except ResultFileError:
+        return "damaged", None
+
+
+class StudyOutput:
+    """The output of one run of ``study`` (a context manager holding its lock).
+
+    After entering, :attr:`action` is ``"start"``, ``"resume"`` or ``"complete"``
+    (then :attr:`existing` is the result already there), and :attr:`checkpoint`
+    the side file to append chunks to. :meth:`publish` puts the result in place.
+    """
+
+    def __init__(self, output, study: StudyDefinition, lengths: dict, *, resume: bool, overwrite: bool,
+                 report: Callable[[str], None] | None = None):
+        self.output = check_output_path(output)
+        check_not_an_input(self.output, [study.source])
+        self.partial = partial_path(self.output)
+        self.study, self.lengths = study, lengths
+        self.resume, self.overwrite = bool(resume), bool(overwrite)
+        self.report = report or LOG.info
+        self.action, self.existing, self.checkpoint = "", None, None
+        self._lock = OutputLock(self.output)
+
+    def __enter__(self) -> StudyOutput:
+        self._lock.acquire()
+        try:
+            if self._lock.stale:
+                s = self._lock.stale
+                self.report(f"took over {self._lock.path.name}, left by process {s.get('pid')} on {s.get('host')} "
+                            f"(started {s.get('started')}), which is no longer running.")
+            self._decide()
+        except BaseException:
+            self._lock.release()
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._lock.release()
+
+    def _new_checkpoint(self) -> Checkpoint:
+        return Checkpoint(self.partial, self.study.digest(), len(self.lengths), definition=self.study.to_record(),
+                          lengths=self.lengths)
+
+    def _refuse_existing(self, state: str) -> None:
+        if state == "other" and self.resume:
+            raise InputError(f"{self.output} holds another study's result (or another file); --resume never replaces "
+                             "it: add --force (overwrite=True) to replace it once the new result is complete.")
+        if not self.resume:
+            raise InputError(f"{self.output} exists; pass --force (overwrite=True) to replace it (the old file stays "
+                             "until the new result is complete), or --resume to complete this study's interrupted run.")
+
+    def _decide(self) -> None:
+        state, result = _state(self.output, self.study.digest())
+        if state != "absent" and not self.overwrite:
+            if self.resume and state == "same":
+                self.action, self.existing = "complete", result
+                self.report(f"{self.output.name} already holds the complete result of this study; nothing to run.")
+                self._drop_leftover()
+                return
+            if not (self.resume and state == "damaged"):
+                self._refuse_existing(state)
+        if state == "damaged":
+            self.report(f"{self.output.name} is this study's result but fails its checksums: recomputing it.")
+        if self.partial.exists() and self.resume:
+            self._resume()
+            return
+        if self.partial.exists() and not self.overwrite:
+            raise InputError(f"{self.partial} holds the checkpoint of an interrupted run; pass --resume to complete "
+                             "it or --force to discard it and start over.")
+        if self.resume:
+            self.report(f"no checkpoint at {self.partial.name}: starting the study from the beginning.")
+        if state in ("same", "other") and self.overwrite:
+            self.report(f"{self.output.name} exists: it stays as it is until the new result is complete, then is replaced.")
+        self.action, self.checkpoint = "start", self._new_checkpoint().start()
+
+    def _drop_leftover(self) -> None:
+        """Remove this study's checkpoint left by a run killed after its final rename."""
+        try:
+            self._new_checkpoint().resume()
+        except (CheckpointError, OSError):
+            return  # none, or another study's: not ours to remove
+        self._new_checkpoint().remove()
+
+    def _resume(self) -> None:
+        try:
+            checkpoint = self._new_checkpoint().resume()
+        except CheckpointError as exc:
+            if not self.overwrite:
+                raise CheckpointError(f"{exc} Pass --force (overwrite=True) to discard it and start over.") from None
+            self.report(f"{exc} Discarding it (--force): starting the study from the beginning.")
+            self.action, self.checkpoint = "start", self._new_checkpoint().start()
+            return
+        n, done = len(self.lengths), len(checkpoint.chunks)
+        damaged = f"; chunk(s) {', '.join(map(str, checkpoint.damaged))} failed their checksums and are recomputed" if checkpoint.damaged else ""
+        self.report(f"resuming from {self.partial.name}: {done} of {n} chunk(s) done, {n - done} to run{damaged}.")
+        self.action, self.checkpoint = "resume", checkpoint
+
+    def publish(self, result) -> None:
+        """Replace the output by the complete result (verified), then drop the checkpoint."""
+        save(result, self.output)
+        if self.checkpoint is not None:
+            self.checkpoint.remove()
