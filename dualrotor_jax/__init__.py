@@ -34,6 +34,9 @@ from ._engine.rk4 import RK4 as RK4
 from ._engine.status import Status as Status
 from ._study.sweep import sweep as sweep
 from ._params.units import to_unit as to_unit
+from ._params.units import angular_speed as angular_speed
+from ._params.errors import InputError as InputError
+from ._params.bounds import BOUNDS as BOUNDS
 from ._results.files import load as load
 from ._results.files import save as save
 from ._analysis.jumps import find_jumps as find_jumps

@@ -32,8 +32,9 @@ from .._analysis.jumps import find_jumps, jump_table
 from .._engine.status import Status
 from .._plot.sweep import plot_result
 from .._params.errors import InputError
-from .._results.files import load
+from .._results.files import check_output_path, load
 from .._study.executor import resolve_executor
+from .._study.output import check_not_an_input
 from .._study.size import runtime_estimate
 from .._study.study_file import default_study, read_study
 from .._version import __version__
@@ -116,7 +117,8 @@ def _summary_lines(result) -> list[str]:
 
 def _cmd_run(args) -> int:
     study = read_study(args.study) if args.study else default_study()
-    out = pathlib.Path(args.output) if args.output else default_output(study.name)
+    out = check_output_path(args.output if args.output else default_output(study.name))
+    check_not_an_input(out, [args.study])
     plot_vars = list(study.plot_vars) or ["dynamic_load", "amplitude_lp", "T_r"]
     progress = False if args.no_progress else None
     if args.threads is not None and args.threads < 1:
@@ -134,10 +136,13 @@ def _cmd_run(args) -> int:
             progress=progress, output=out, resume=args.resume, overwrite=args.force, executor=executor,
             threads=args.threads, report=_say,
         )
+    except KeyboardInterrupt:
+        _say(f"interrupted; the finished chunks are kept in {out.name}.partial: run again with --resume to complete it.")
+        return 130
     finally:
         if executor is not None:
             executor.close()
-    print(f"result: {out.resolve()}")
+    print(f"result: {out}")
     for line in _summary_lines(result):
         print(line)
     if args.plot:
@@ -220,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
-        _say("interrupted; a run's finished chunks stay in OUT.h5.partial: run it again with --resume.")
+        _say("interrupted.")
         return 130
     except Exception as exc:  # a refusal in one line, a bug with its traceback (_cli.errors)
         return report_error(exc, debug=args.debug)

@@ -80,7 +80,7 @@ def _as_count(where: str):
         if isinstance(x, jax.Array):
             return x
         a = _numeric(x, where)
-        if a.dtype.kind == "f" and (not np.all(np.isfinite(a)) or not np.all(a == np.round(a))):
+        if a.dtype.kind == "f" and (not np.all(np.isfinite(a)) or not np.all(a == np.round(a)) or np.any(np.abs(a) > 2**62)):
             raise InputError(f"{where} = {x!r}: expected an integer count.")
         return a.astype(np.int64)
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import math
 import re
-from numbers import Real
+from numbers import Integral, Real
 
 import numpy as np
 
@@ -66,6 +66,8 @@ def _number(value, unit: str, name: str):
     """``value`` if it is a real number or a numeric array; refuse everything else."""
     if isinstance(value, (bool, np.bool_)):
         raise UnitError(f"{name} = {value!r}: a boolean is not a quantity; expected {_expected(unit)}.")
+    if isinstance(value, Integral) and not -(2**63) <= value < 2**63:
+        raise UnitError(f"{name} = {value!r}: too large a number.")
     if isinstance(value, Real):
         return value
     kind = getattr(getattr(value, "dtype", None), "kind", None)
@@ -91,10 +93,13 @@ def _parse(value: str, name: str):
     return q
 
 
-def _rounded(x) -> float:
+def _rounded(x, name: str, value) -> float:
     # Round to 15 significant digits: the conversion factor's roundoff (10 * 1e-6 is
     # 9.999999999999999e-06) would otherwise make "10 um" differ from 1e-05.
-    return float(f"{float(x):.15g}")
+    try:
+        return float(f"{float(x):.15g}")
+    except OverflowError:
+        raise UnitError(f"{name} = {value!r}: too large a number.") from None
 
 
 def to_unit(value, unit: str, *, name: str = "value") -> float:
@@ -117,7 +122,7 @@ def to_unit(value, unit: str, *, name: str = "value") -> float:
         raise UnitError(
             f"{name}: {value!r} cannot be converted to {unit} (wrong dimension)"
         ) from None
-    return _rounded(out)
+    return _rounded(out, name, value)
 
 
 def _is_cycle_unit(unit_name: str) -> bool:
@@ -148,11 +153,11 @@ def angular_speed(value, *, name: str = "speed") -> float:
     units = dict(root._units)
     if units == {"radian": 1, "second": -1}:
         if _counts_cycles(q):  # count the cycles, then 2 pi rad per cycle
-            return 2 * math.pi * _rounded(q.to("turn/second").magnitude)
-        return _rounded(root.magnitude)
+            return 2 * math.pi * _rounded(q.to("turn/second").magnitude, name, value)
+        return _rounded(root.magnitude, name, value)
     if units == {"second": -1}:
         if len(q._units) == 1 and _is_cycle_unit(next(iter(q._units))) and next(iter(q._units.values())) == 1:
-            return 2 * math.pi * _rounded(q.to("hertz").magnitude)  # Hz counts cycles: 2 pi rad each
+            return 2 * math.pi * _rounded(q.to("hertz").magnitude, name, value)  # Hz counts cycles: 2 pi rad each
         raise UnitError(
             f"{name} = {value!r}: ambiguous for an angular speed (pint counts the radian as 1, so "
             "an inverse time could be radians or cycles per second); write rad/s, rpm or Hz (cycles/s)."

@@ -26,6 +26,7 @@ import xarray as xr
 
 from .friction import friction_heat
 from .network import GS_MAX_ITERATIONS, GS_TOLERANCE, NODES, network_system, solve_network
+from .._params.errors import InputError
 from .._params.spec import group_meta
 from .._params.groups import Params, ThermalParams, resolve_name
 from .resistances import ThermalOptions, thermal_resistances
@@ -101,7 +102,7 @@ def check_thermal_method(method) -> str:
     """The solver's canonical name (``"direct"`` or ``"gauss-seidel"``), or a
     ``ValueError`` naming the value; the one check of this option."""
     if not isinstance(method, str) or method not in THERMAL_METHODS:
-        raise ValueError(f"thermal_method: {method!r} is not 'direct' or 'gauss-seidel'.")
+        raise InputError(f"thermal_method: {method!r} is not 'direct' or 'gauss-seidel'.")
     return THERMAL_METHODS[method]
 
 
