@@ -155,7 +155,7 @@ class StudyDefinition:
     def run(self, **options):
         """Run the study: :func:`~dualrotor_jax.run_study` with this definition
         (``output=``, ``resume=``, ``overwrite=``, ``executor=``, ``threads=``,
-        ``progress=``)."""
+        ``progress=``, ``report=``)."""
         from .run import run_study  # run imports this module: the one real cycle
 
         return run_study(self, **options)
@@ -172,7 +172,8 @@ def _check_int(name: str, value, minimum: int) -> int:
     return int(value)
 
 
-def _check_plot_vars(plot_vars) -> tuple:
+def check_plot_vars(plot_vars) -> tuple:
+    """The names of ``[plot] vars`` / ``plot_vars``, each a variable a result can plot."""
     if isinstance(plot_vars, str) or not all(isinstance(v, str) for v in plot_vars):
         raise InputError(f"plot_vars: expected a list of variable names, got {plot_vars!r}.")
     for v in plot_vars:
@@ -257,7 +258,7 @@ def define_study(
     for label, text in (("name", name), ("description", description)):
         if not isinstance(text, str):
             raise InputError(f"{label}: expected a string, got {text!r}.")
-    plot_vars = _check_plot_vars(plot_vars)
+    plot_vars = check_plot_vars(plot_vars)
     speeds = check_speeds(speeds)
     base, recorded = _check_base(params, {} if overrides is None else overrides, allow_out_of_bounds)
     axes = tuple(build_axes(grid))

@@ -42,7 +42,7 @@ from .._params.spec import default_speeds
 from .._params.units import angular_speed, to_unit
 from .._thermal.response import check_thermal_method
 from .axes import MODES, build_axes
-from .definition import GridPointError, StudyDefinition, _check_plot_vars, define_study
+from .definition import GridPointError, StudyDefinition, check_plot_vars, define_study
 
 __all__ = ["StudyDefinition", "StudyFileError", "read_study", "parse_study", "default_study"]
 
@@ -197,7 +197,7 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
     plot_vars = raw.get("plot", {}).get("vars", [])
     if not isinstance(plot_vars, list):
         raise _err(path, "[plot] vars", f"expected a list of variable names, got {plot_vars!r}.")
-    _within(path, "[plot] vars", _check_plot_vars, plot_vars)
+    _within(path, "[plot] vars", check_plot_vars, plot_vars)
     try:  # every grid value must also be a valid parameter value about this base
         return define_study(
             grid, speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars), source=str(path), **options,
