@@ -210,4 +210,4 @@ def test_cli_campbell(tmp_path, capsys):
     for bad in (["--bearing", "soft"], ["--speeds", "0:100"], ["--param", "lam"], ["--param", "Nb=2"]):
         assert main(["campbell", *bad]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and err[0].startswith("dualrotor campbell: error:"), err
+        assert len(err) == 1 and err[0].startswith("dualrotor: error:"), err

@@ -6,15 +6,14 @@
 The parameters are the defaults, or a study file's ``[params]`` (its grid is not
 applied: one diagram is one parameter set), with ``--param`` overrides on top. Prints
 what was linearised and the critical speeds; ``--plot`` writes the figure, ``-o`` the
-dataset. Invalid input is one ``dualrotor campbell: error: ...`` line, exit status 2,
-before anything is compiled.
+dataset. Invalid input is one ``dualrotor: error: ...`` line, exit status 2, before
+anything is compiled; an internal error keeps its traceback (:mod:`~dualrotor_jax._cli.errors`).
 """
 
 from __future__ import annotations
 
 import argparse
 import pathlib
-import sys
 
 import numpy as np
 
@@ -24,6 +23,7 @@ from .._params.units import to_unit
 from .._plot.campbell import plot_campbell
 from .._results.files import check_output_path, save
 from .._study.study_file import read_study
+from .errors import report_error
 from .point import _parse_speeds, _parse_value
 
 __all__ = ["add_parser", "run_campbell"]
@@ -102,9 +102,8 @@ def run_campbell(args) -> int:
             check_output_path(args.output)
         params, speeds, bearing, name = _inputs(args)
         ds = campbell(params, speeds, bearing=bearing)
-    except (ValueError, TypeError, OSError) as exc:
-        print(f"dualrotor campbell: error: {exc}", file=sys.stderr)
-        return 2
+    except Exception as exc:  # a refusal in one line, a bug with its traceback (_cli.errors)
+        return report_error(exc, debug=getattr(args, "debug", False))
     crit = critical_speeds(ds, roller_passing=args.roller_passing)
     print(f"Campbell diagram, {ds.sizes['speed']} speeds {speeds[0]:g}..{speeds[-1]:g} rad/s: {ds.attrs['bearing_note']}")
     if args.study:
