@@ -48,7 +48,7 @@ def test_a_killed_worker_costs_only_its_chunk(client, tmp_path):
     import threading
     import time
 
-    from dualrotor_jax._results.checkpoint import read_partial
+    from dualrotor_jax._results.checkpoint import partial_path, read_partial
 
     config = dj.SweepConfig(settle_time=0.4, record_revolutions=10)  # chunks of ~1 s
     grid = {"e1": ["2 um", "3 um", "4 um", "5 um", "6 um", "7 um"]}
@@ -60,9 +60,10 @@ def test_a_killed_worker_costs_only_its_chunk(client, tmp_path):
     killed = False
     t0 = time.time()
     while run.is_alive() and time.time() - t0 < 300 and not killed:
-        partial = read_partial(out) if out.exists() else None
+        side = partial_path(out)  # the checkpoint beside the output, read while it grows
+        done = read_partial(side)["chunks"] if side.exists() else {}
         busy = [w for w, tasks in client.processing().items() if tasks]
-        if partial is not None and partial["chunks"] and busy:
+        if done and busy:
             pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
             os.kill(pid, signal.SIGKILL)
             killed = True
