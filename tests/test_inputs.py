@@ -95,7 +95,8 @@ def test_speeds_with_units_everywhere_speeds_are_read():
     np.testing.assert_array_equal(from_values, ref)
     np.testing.assert_array_equal(check_speeds(["100 Hz", "105 Hz", "110 Hz"]), ref)
     np.testing.assert_array_equal(dj.define_study({}, ["100 Hz", "110 Hz"]).speeds, ref[[0, 2]])
-    from dualrotor_jax._cli.point import _parse_speeds, _speed
+    from dualrotor_jax._cli.point import _speed
+    from dualrotor_jax._cli.point import parse_speeds as _parse_speeds
 
     assert _speed("107.5 Hz", "--speed") == 2 * math.pi * 107.5 and _speed("675", "--speed") == 675.0
     np.testing.assert_allclose(_parse_speeds("100 Hz:110 Hz:5 Hz"), ref, rtol=1e-14)
