@@ -198,12 +198,16 @@ def test_the_runtime_estimate_counts_the_steps_the_run_takes():
 
 
 def test_a_long_study_says_so_before_it_starts(tmp_path, capsys):
+    """The paper's study (19 members, 101 speeds) prints its estimate, then is refused
+    (its output exists) before anything is compiled."""
+    out = tmp_path / "x.h5"
+    out.write_text("an earlier file")
     before = batched.TRACE_COUNT
-    assert main(["run", str(ROOT / "studies" / "paper.toml"), "-o", str(tmp_path / "no" / "such" / "x.h5")]) == 2
+    assert main(["run", str(ROOT / "studies" / "paper.toml"), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "dynamic member(s) x 101 speeds" in err and "estimated" in err and "an estimate" in err
-    assert "does not exist" in err.splitlines()[-1]
-    assert batched.TRACE_COUNT == before
+    assert "exists; pass --force" in err.splitlines()[-1]
+    assert batched.TRACE_COUNT == before and out.read_text() == "an earlier file"
 
 
 def test_unknown_plot_variables_are_refused_before_running():

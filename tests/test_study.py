@@ -92,6 +92,7 @@ def test_save_load_round_trip_is_identical(product_study, tmp_path):
     back = dj.load(path)
     expected = product_study.copy()
     expected.attrs["dualrotor_schema"] = back.attrs["dualrotor_schema"]
+    expected.attrs["dualrotor_sha256"] = back.attrs["dualrotor_sha256"]  # the stored digest, verified by load
     xr.testing.assert_identical(back, expected)
     definition = json.loads(back.attrs["study"])
     assert definition["grid"]["e1"] == [3e-6, 4e-6]

@@ -28,17 +28,17 @@ def _speed_array(speeds) -> np.ndarray:
     ``"6000 rpm"``) are read as angular speeds; a boolean is never a speed."""
     if speeds is None or isinstance(speeds, (str, bytes)):
         raise InputError(f"speeds = {speeds!r}: expected a list or array of LP speeds ({ANGULAR_SPEED_HELP}).")
-    if isinstance(speeds, np.ndarray) and speeds.dtype.kind in "fiu":
-        return speeds.astype(np.float64)
-    if isinstance(speeds, np.ndarray) and speeds.dtype.kind == "b":
+    if isinstance(speeds, (list, tuple)):
+        if len(speeds) > MAX_SPEEDS:
+            raise InputError(f"speeds: {len(speeds)} speeds, more than the {MAX_SPEEDS} a study may have; split the range.")
+        if any(isinstance(v, str) or isinstance(v, (bool, np.bool_)) or v is None for v in speeds):
+            return np.asarray([angular_speed(v, name=f"speeds[{i}]") for i, v in enumerate(speeds)], dtype=np.float64)
+    a = np.asarray(speeds)
+    if a.dtype.kind == "b":
         raise InputError("speeds: an array of booleans is not a list of speeds.")
-    try:
-        items = list(speeds)
-    except TypeError:
-        raise InputError(f"speeds = {speeds!r}: expected a list or array of LP speeds (rad/s).") from None
-    if len(items) > MAX_SPEEDS:
-        raise InputError(f"speeds: {len(items)} speeds, more than the {MAX_SPEEDS} a study may have; split the range.")
-    return np.asarray([angular_speed(v, name=f"speeds[{i}]") for i, v in enumerate(items)], dtype=np.float64)
+    if a.dtype.kind not in "fiu":
+        raise InputError(f"speeds: expected a 1-D array of LP speeds ({ANGULAR_SPEED_HELP}), got {type(speeds).__name__} of {a.dtype}.")
+    return a.astype(np.float64)
 
 
 def check_speeds(speeds) -> np.ndarray:
@@ -77,11 +77,13 @@ def check_physics(batch: Params) -> None:
 
 
 def make_schedule(batch: Params, speeds: np.ndarray, config: SweepConfig) -> dict:
-    """The per-speed windows and step common to every member of ``batch``."""
+    """The per-speed windows and step common to every member of ``batch``; windows
+    beyond the phase range, then windows of too many steps, are refused first."""
+    record_s = config.record_revolutions * 2 * np.pi / np.asarray(speeds)
+    _check_phase_range(batch, speeds, config.settle_time, 0.5 * record_s)
     n_settle, dt_settle, n_record, dt_record = step_schedule(
         config, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
     )
-    _check_phase_range(batch, speeds, n_settle * dt_settle, 0.5 * n_record * dt_record)
     return {
         "speeds": speeds,
         "n_settle": n_settle,
