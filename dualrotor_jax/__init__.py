@@ -43,6 +43,7 @@ from ._results.files import load as load
 from ._results.files import save as save
 from ._analysis.jumps import find_jumps as find_jumps
 from ._analysis.jumps import jump_table as jump_table
+from ._analysis.refine import refine_jumps as refine_jumps
 from ._analysis.campbell import campbell as campbell
 from ._analysis.campbell import critical_speeds as critical_speeds
 from ._analysis.jump_report import jump_frame as jump_frame

@@ -28,6 +28,8 @@ __all__ = ["jump_frame", "format_jump_frame", "JUMP_COLUMNS"]
 
 #: The measured columns of a jump table, in order (see ``find_jumps``).
 JUMP_COLUMNS = ("omega_down", "omega_up", "bistable_width", "bistable_lo", "bistable_hi", "jump_up", "jump_down")
+#: Columns of a refined jump table (:func:`~dualrotor_jax.refine_jumps`), where present.
+UNCERTAINTY_COLUMNS = ("omega_down_uncertainty", "omega_up_uncertainty", "bistable_width_uncertainty")
 _SIGNIFICANT = 4
 
 
@@ -48,7 +50,9 @@ def _grid_coords(jumps: xr.Dataset, grid_dims: list[str]) -> list[str]:
 def jump_frame(jumps: xr.Dataset, *, skip_empty: bool = False) -> "pandas.DataFrame":
     """A :class:`pandas.DataFrame` of a ``find_jumps`` result in display units: the
     grid coordinates, ``region``, the jump speeds and interval (rad/s) and the jump
-    amplitudes (the analysed variable's display unit); NaN where a value is absent.
+    amplitudes (the analysed variable's display unit), and for a result of
+    ``refine_jumps`` the uncertainties of the jump speeds (rad/s); NaN where a value
+    is absent.
     With ``skip_empty``, regions with neither jump are left out."""
     import pandas as pd
 
@@ -62,7 +66,8 @@ def jump_frame(jumps: xr.Dataset, *, skip_empty: bool = False) -> "pandas.DataFr
         values = jumps[c].broadcast_like(jumps["omega_up"]).transpose(*order).values.ravel()
         table[head] = values * scale if values.dtype.kind in "fiu" else values
     table["region"] = jumps["region"].broadcast_like(jumps["omega_up"]).transpose(*order).values.ravel()
-    for k in JUMP_COLUMNS:
+    measured = JUMP_COLUMNS + tuple(k for k in UNCERTAINTY_COLUMNS if k in jumps)
+    for k in measured:
         head, scale = _head(k, jumps[k].attrs.get("units"))
         table[head] = jumps[k].transpose(*order).values.ravel() * scale
     frame = pd.DataFrame(table)
@@ -70,7 +75,7 @@ def jump_frame(jumps: xr.Dataset, *, skip_empty: bool = False) -> "pandas.DataFr
         up, down = _head("omega_up", jumps["omega_up"].attrs.get("units"))[0], _head(
             "omega_down", jumps["omega_down"].attrs.get("units"))[0]
         frame = frame[frame[up].notna() | frame[down].notna()].reset_index(drop=True)
-    frame.attrs["measured"] = [c for c in frame.columns if c.split(" [")[0] in JUMP_COLUMNS]
+    frame.attrs["measured"] = [c for c in frame.columns if c.split(" [")[0] in measured]
     return frame
 
 

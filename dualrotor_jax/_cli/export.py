@@ -41,7 +41,7 @@ def _header(ds: xr.Dataset, name: str) -> str:
 
 
 def _dataset_frame(ds: xr.Dataset):
-    dims = [d for d in ds.dims]
+    dims = [d for d in ds.dims if d != "state"]  # end_state: the continuation state, not a table column
     names = [v for v in ds.data_vars if set(ds[v].dims) <= set(dims) and ds[v].dims]
     frame = ds[names].to_dataframe(dim_order=dims).reset_index()
     renames = {c: _header(ds, c) for c in frame.columns if c in ds.variables}

@@ -33,6 +33,7 @@ import xarray as xr
 
 from .._analysis.jump_report import format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
+from .._analysis.refine import refine_jumps
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
@@ -40,6 +41,7 @@ from .._results.files import check_output_path, load
 from .._study.executor import resolve_executor
 from .._study.output import check_not_an_input
 from .._study.size import runtime_estimate
+from .._study.definition import check_jump_resolution
 from .._study.study_file import default_study, read_study
 from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
@@ -81,8 +83,21 @@ def _check_plot_folder(folder) -> None:
         raise CLIError(f"--plot {folder}: the folder {existing} is not writable.")
 
 
-def _summary_lines(result) -> list[str]:
-    """A compact description of a result: dims, grid, failures, jumps."""
+def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
+    """The jump table of a result's dynamic load, refined where ``resolution`` is given."""
+    if resolution is None:
+        lines = [f"{head}jumps of the dynamic load:"]
+        jumps = find_jumps(ds, "dynamic_load")
+    else:
+        lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s (+- the uncertainty columns):"]
+        jumps = refine_jumps(ds, resolution)
+    table = format_jump_frame(jump_frame(jumps, skip_empty=True))
+    return lines + ["  " + line for line in table.splitlines()]
+
+
+def _summary_lines(result, resolution: float | None = None) -> list[str]:
+    """A compact description of a result: dims, grid, failures, jumps (refined to
+    ``resolution`` rad/s where given)."""
 
     lines = []
     items = (
@@ -107,7 +122,7 @@ def _summary_lines(result) -> list[str]:
         s = ds.speed.values
         lines.append(f"{head}speeds: {s[0]:g} .. {s[-1]:g} rad/s ({s.size} speeds)")
         for d in ds.dims:
-            if d not in ("direction", "speed", "member", "point") and d in ds.coords:
+            if d not in ("direction", "speed", "member", "point", "state") and d in ds.coords:
                 units = ds[d].attrs.get("units", "")
                 lines.append(f"{head}grid {d} [{units}]: {', '.join(f'{v:g}' for v in ds[d].values)}")
         if "status" in ds:
@@ -120,9 +135,7 @@ def _summary_lines(result) -> list[str]:
             else:
                 lines.append(f"{head}status: all points ok")
         if "dynamic_load" in ds:
-            lines.append(f"{head}jumps of the dynamic load:")
-            table = format_jump_frame(jump_frame(find_jumps(ds, "dynamic_load"), skip_empty=True))
-            lines.extend("  " + line for line in table.splitlines())
+            lines.extend(_jump_lines(head, ds, resolution))
     return lines
 
 
@@ -137,6 +150,8 @@ def _cmd_run(args) -> int:
         raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
     if args.plot:
         _check_plot_folder(args.plot)
+    if args.refine_jumps is not None:
+        study = study.replace(jump_resolution=args.refine_jumps)
     estimate = runtime_estimate(study)  # also checks steps per window and phases: refusals come here
     if estimate.seconds >= LONG_RUN_S:
         _say(estimate.text())
@@ -155,7 +170,7 @@ def _cmd_run(args) -> int:
         if executor is not None:
             executor.close()
     print(f"wrote {out}")
-    for line in [] if args.quiet else _summary_lines(result):
+    for line in [] if args.quiet else _summary_lines(result, study.jump_resolution):
         print(line)
     if args.plot:
         for p in plot_result(result, list(study.plot_vars), args.plot, stem=figure_stem(result, study.name)):
@@ -173,7 +188,8 @@ def _has_failures(result) -> bool:
 
 def _cmd_info(args) -> int:
     result = load(args.file)
-    for line in _summary_lines(result):
+    resolution = None if args.refine_jumps is None else check_jump_resolution(args.refine_jumps)
+    for line in _summary_lines(result, resolution):
         print(line)
     return 0
 
@@ -205,6 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true",
                      help="resume or start: complete an interrupted run from its checkpoint OUT.h5.partial, or start if there is none")
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
+    run.add_argument("--refine-jumps", metavar="RES", help="refine the jump speeds to RES rad/s (e.g. 1, or '1 rad/s'; "
+                     "dualrotor_jax.refine_jumps); overrides the study's [jumps] resolution")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default 1; e.g. the number of cores)")
     where = run.add_mutually_exclusive_group()
@@ -214,6 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     info = sub.add_parser("info", help="describe a result file: dims, grid, failures, jumps")
     info.add_argument("file")
+    info.add_argument("--refine-jumps", metavar="RES", help="refine the jump speeds to RES rad/s from the file's stored end states")
     info.set_defaults(func=_cmd_info)
 
     plot = sub.add_parser("plot", help="plot variables of a result file")

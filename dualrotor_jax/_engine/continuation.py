@@ -45,6 +45,7 @@ __all__ = [
     "state_field",
     "phase_rates",
     "SPEED_OUTPUTS",
+    "END_STATE",
 ]
 
 #: Per-speed outputs of :func:`member_sweep`, in order.
@@ -58,6 +59,18 @@ SPEED_OUTPUTS = (
     "window_variation",
     "status",
     "num_steps",
+    "end_state",
+)
+
+#: Components of the ``end_state`` output: the state of Eq. (1) (displacements, then
+#: velocities) and the continuous phases theta_1, theta_2, theta_c (docs/model.md
+#: section 1), with their units. What a branch needs to be continued from a speed.
+END_STATE = (
+    ("x1", "m"), ("y1", "m"), ("theta_x", "rad"), ("theta_y", "rad"),
+    ("x2", "m"), ("y2", "m"), ("phi_x", "rad"), ("phi_y", "rad"),
+    ("vx1", "m/s"), ("vy1", "m/s"), ("vtheta_x", "rad/s"), ("vtheta_y", "rad/s"),
+    ("vx2", "m/s"), ("vy2", "m/s"), ("vphi_x", "rad/s"), ("vphi_y", "rad/s"),
+    ("phase_lp", "rad"), ("phase_hp", "rad"), ("phase_cage", "rad"),
 )
 
 _TWO_PI = 2.0 * jnp.pi
@@ -183,7 +196,8 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         )
         status = status | new
         steps = jnp.broadcast_to(steps_s + steps_r, status.shape)
-        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, speed_done(steps))
+        end = jnp.concatenate([y, phase])  # what continuing the branch from here needs
+        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, speed_done(steps), end)
         return (y, phase, status), out
 
     return step
@@ -237,7 +251,8 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
     -------
     tuple of arrays of shape ``(2, n_speeds, *batch)``
         :data:`SPEED_OUTPUTS`, direction ``0 = up``, ``1 = down``, both in
-        increasing speed order; members last.
+        increasing speed order; members last. ``end_state`` has shape
+        ``(2, n_speeds, 19, *batch)`` (:data:`END_STATE`).
     """
     carry = start_state(params, n_max)
     # run-up then run-down as one scan over the speeds there and back (one compiled

@@ -37,7 +37,8 @@ def _value_text(ds: xr.Dataset, dim: str, value) -> str:
 
 
 def _plottable(ds: xr.Dataset) -> list[str]:
-    return [v for v in ds.data_vars if {"speed", "direction"} <= set(ds[v].dims)]
+    # end_state (dim "state") is what a branch continues from, not a curve
+    return [v for v in ds.data_vars if {"speed", "direction"} <= set(ds[v].dims) and "state" not in ds[v].dims]
 
 
 def _combos(ds: xr.Dataset, da: xr.DataArray):

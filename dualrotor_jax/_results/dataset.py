@@ -17,6 +17,7 @@ from .._engine.config import SweepConfig
 from .._params.spec import group_meta
 from .._params.batch import stack_params
 from .._params.groups import Params, default_params
+from .._engine.continuation import END_STATE
 from .._engine.status import Status, status_table
 from .._version import __version__
 from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs
@@ -36,6 +37,13 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "steps_per_speed": (DIMENSIONLESS, "fixed RK4 steps integrated at each speed"),
     "dt_settle": ("s", "step in the settle window"),
     "dt_record": ("s", "step in the record window"),
+}
+
+#: attrs of ``end_state``: its components have units of their own (coordinate ``state_units``).
+_END_STATE_ATTRS = {
+    "long_name": "state at the end of the speed's record window: Eq. (1) state and the continuous "
+                 "phases, from which the branch continues (dualrotor_jax.refine_jumps)",
+    "comment": "one unit per component: see the coordinate state_units",
 }
 
 _COORDS = {
@@ -99,6 +107,8 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
     ok = out["status"] == 0
     if np.any(steps[ok] != np.broadcast_to(expected, steps.shape)[ok]):
         raise RuntimeError("internal: diffrax took a different number of steps than scheduled")
+    if "end_state" in out:
+        data_vars["end_state"] = (dims + ("state",), out["end_state"].astype(np.float64))
     data_vars["steps_per_speed"] = (("speed",), expected)
     data_vars["dt_settle"] = (("speed",), sched["dt_settle"])
     data_vars["dt_record"] = (("speed",), sched["dt_record"])
@@ -114,13 +124,22 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
             values = np.asarray(getattr(group, fname))
             if values.ndim and np.any(values != values[0]):
                 coords[fname] = ("member", values)
+    if "end_state" in out:
+        coords["state"] = ("state", np.array([c for c, _ in END_STATE]))
+        coords["state_units"] = ("state", np.array([u for _, u in END_STATE]))
     ds = xr.Dataset(data_vars, coords=coords)
     for name in ds.data_vars:
+        if name == "end_state":
+            ds[name].attrs.update(_END_STATE_ATTRS)
+            continue
         units, long_name = VARIABLES[name]
         ds[name].attrs.update(units=units, long_name=long_name)
     for name, (units, long_name) in _COORDS.items():
         ds[name].attrs.update(long_name=long_name, **({"units": units} if units else {}))
     ds["member"].attrs.update(long_name="batch member")
+    if "state" in ds.coords:
+        ds["state"].attrs.update(long_name="component of the state (Eq. 1) and phases")
+        ds["state_units"].attrs.update(long_name="units of each state component")
     for gname in ("rotor", "bearing", "operating", "thermal"):
         for fname, meta in group_meta(type(getattr(batch, gname))).items():
             if fname in ds.coords:
@@ -129,7 +148,7 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
     ds["status"].attrs.update(flag_attrs(Status, ds.attrs["status_codes"], "status_flag"))
     if not batched:
         ds = ds.isel(member=0, drop=True)
-        ds = ds.drop_vars([c for c in ds.coords if c not in ("speed", "direction")], errors="ignore")
+        ds = ds.drop_vars([c for c in ds.coords if c not in ("speed", "direction", "state", "state_units")], errors="ignore")
     return ds
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from .._engine.config import SweepConfig
 from .._engine.schedule import check_speeds
 from .._params.errors import InputError
 from .._params.groups import Params, default_params, overrides_of
+from .._params.units import angular_speed
 from .._results.dataset import VARIABLES
 from .._thermal.response import THERMAL_VARIABLES, check_thermal_method
 from .._version import __version__
@@ -69,6 +71,10 @@ class StudyDefinition:
         Solver of the thermal network, Eq. (8).
     plot_vars : tuple of str
         What ``dualrotor run --plot`` and ``dualrotor plot`` draw.
+    jump_resolution : float or None
+        The speed step (rad/s) ``dualrotor run`` refines the jumps to
+        (:func:`~dualrotor_jax.refine_jumps`; ``[jumps] resolution``); None: no refinement.
+        Not part of the dynamics (nor of the digest).
     source : str
         The file it came from, if any (not part of the record).
     """
@@ -84,6 +90,7 @@ class StudyDefinition:
     thermal_method: str = "direct"
     description: str = ""
     plot_vars: tuple = ()
+    jump_resolution: float | None = None
     source: str = ""
 
     # -- views of the definition -----------------------------------------------------
@@ -110,6 +117,7 @@ class StudyDefinition:
             "chunk_size": int(self.chunk_size),
             "thermal_method": self.thermal_method,
             "plot_vars": list(self.plot_vars),
+            **({} if self.jump_resolution is None else {"jump_resolution_rad_s": self.jump_resolution}),
         }
 
     to_dict = to_record
@@ -129,12 +137,14 @@ class StudyDefinition:
             name=r.get("name", ""),
             description=r.get("description", ""),
             plot_vars=r.get("plot_vars", ()),
+            jump_resolution=r.get("jump_resolution_rad_s"),
         )
 
     def digest(self) -> str:
         """Hash of everything that determines the result, and the package version
         (a checkpoint is resumed only into the study it was written for)."""
-        payload = {k: v for k, v in self.to_record().items() if k not in ("name", "plot_vars")}
+        payload = {k: v for k, v in self.to_record().items()
+                   if k not in ("name", "plot_vars", "jump_resolution_rad_s")}
         payload["base_parameters"] = {k: e["value"] for k, e in self.base.to_dict().items()}
         payload["version"] = __version__
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
@@ -146,6 +156,7 @@ class StudyDefinition:
             "grid": self.grid, "speeds": self.speeds, "overrides": self.overrides, "mode": self.mode,
             "config": self.config, "chunk_size": self.chunk_size, "thermal_method": self.thermal_method,
             "name": self.name, "description": self.description, "plot_vars": self.plot_vars, "source": self.source,
+            "jump_resolution": self.jump_resolution,
         }
         if "params" in changes:
             parts.pop("overrides")
@@ -182,6 +193,17 @@ def check_plot_vars(plot_vars) -> tuple:
             hint = f" Did you mean {close[0]!r}?" if close else f" Plottable: {', '.join(PLOTTABLE)}."
             raise InputError(f"plot_vars: no result variable {v!r}.{hint}")
     return tuple(plot_vars)
+
+
+def check_jump_resolution(value) -> float | None:
+    """``jump_resolution`` / ``[jumps] resolution``: None, or a speed > 0 in rad/s
+    (a number, or a string with units such as ``"1 rad/s"``)."""
+    if value is None:
+        return None
+    speed = angular_speed(value, name="jump_resolution")
+    if not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"jump_resolution = {value!r}: must be a speed > 0 (rad/s).")
+    return float(speed)
 
 
 def _check_base(params, overrides, allow_out_of_bounds) -> tuple[Params, dict]:
@@ -238,6 +260,7 @@ def define_study(
     plot_vars: Sequence[str] = (),
     source: str = "",
     allow_out_of_bounds: bool = False,
+    jump_resolution=None,
 ) -> StudyDefinition:
     """Validate a study's parts into a :class:`StudyDefinition` (the one place a study
     is validated). ``params`` (a base set) or ``overrides`` (of the defaults, by
@@ -259,6 +282,7 @@ def define_study(
         if not isinstance(text, str):
             raise InputError(f"{label}: expected a string, got {text!r}.")
     plot_vars = check_plot_vars(plot_vars)
+    jump_resolution = check_jump_resolution(jump_resolution)
     speeds = check_speeds(speeds)
     base, recorded = _check_base(params, {} if overrides is None else overrides, allow_out_of_bounds)
     axes = tuple(build_axes(grid))
@@ -268,5 +292,5 @@ def define_study(
     return StudyDefinition(
         name=name, mode=mode, axes=axes, speeds=speeds, base=base, overrides=recorded, config=config,
         chunk_size=chunk_size, thermal_method=thermal_method, description=description,
-        plot_vars=plot_vars, source=str(source),
+        plot_vars=plot_vars, jump_resolution=jump_resolution, source=str(source),
     )

@@ -18,6 +18,8 @@
     settle_time = "0.35 s"
     [plot]                      # optional: what `dualrotor run --plot` draws
     vars = ["dynamic_load", "T_r"]
+    [jumps]                     # optional: `dualrotor run` refines the jump speeds
+    resolution = "1 rad/s"      # (dualrotor_jax.refine_jumps)
 
 Files are parsed with :mod:`tomllib` only (no code is ever evaluated). Every
 problem is reported as one :class:`StudyFileError` line naming the file, the
@@ -42,7 +44,7 @@ from .._params.spec import default_speeds
 from .._params.units import angular_speed, to_unit
 from .._thermal.response import check_thermal_method
 from .axes import MODES, build_axes
-from .definition import GridPointError, StudyDefinition, check_plot_vars, define_study
+from .definition import GridPointError, StudyDefinition, check_jump_resolution, check_plot_vars, define_study
 from .shipped import shipped_studies, shipped_study
 
 __all__ = ["StudyDefinition", "StudyFileError", "read_study", "parse_study", "default_study"]
@@ -54,6 +56,7 @@ _SECTIONS = {
     "params": None,
     "solver": {"steps_per_period", "max_dt", "settle_time", "record_revolutions", "amplitude_bound"},
     "plot": {"vars"},
+    "jumps": {"resolution"},
 }
 _SOLVER_UNITS = {"max_dt": "s", "settle_time": "s", "amplitude_bound": "m"}
 _SOLVER_INTS = {"steps_per_period", "record_revolutions"}
@@ -199,9 +202,11 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
     if not isinstance(plot_vars, list):
         raise _err(path, "[plot] vars", f"expected a list of variable names, got {plot_vars!r}.")
     _within(path, "[plot] vars", check_plot_vars, plot_vars)
+    resolution = _within(path, "[jumps] resolution", check_jump_resolution, raw.get("jumps", {}).get("resolution"))
     try:  # every grid value must also be a valid parameter value about this base
         return define_study(
-            grid, speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars), source=str(path), **options,
+            grid, speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars), source=str(path),
+            jump_resolution=resolution, **options,
         )
     except GridPointError as exc:
         raise _err(path, f"[grid] {exc.key}", str(exc)) from None

@@ -1,0 +1,272 @@
+"""Jump speeds to a fine resolution: ``refine_jumps``.
+
+A sweep resolves a jump to its speed grid (``find_jumps``: the jump lies between two
+neighbouring speeds, known to half a step). Every speed of a sweep stores the state
+the branch continues from (``end_state``), so a jump can be resolved further without
+running the sweep again: each branch is continued from the state stored at the last
+speed before its jump, in steps of ``resolution``, across the bracket and beyond it,
+with the same windows per speed as the sweep (its recorded solver settings, the step
+rule over the same batch). All jumps of all grid points run as one batch in one
+compiled program (:func:`~dualrotor_jax._engine.branches.continue_branches`). The
+jump is then found in the fine sequence by the same rule as ``find_jumps`` (step 4:
+the first abrupt fall met in the direction of travel, grown while neighbouring steps
+are abrupt too), with the same thresholds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+import numpy as np
+import xarray as xr
+
+from .._engine.branches import continue_branches
+from .._engine.config import SweepConfig, step_schedule
+from .._engine.continuation import SPEED_OUTPUTS
+from .._params.batch import stack_params, take_members
+from .._params.errors import InputError
+from .._params.groups import default_params
+from .._params.units import angular_speed
+from .jumps import _composite, _curves, _steps, find_jumps
+
+__all__ = ["refine_jumps"]
+
+_DYNAMIC = tuple(k for k in SPEED_OUTPUTS if k not in ("status", "num_steps", "end_state"))
+
+#: Refined variables added to the ``find_jumps`` result: ``{name: long_name}``.
+_UNCERTAINTY = {
+    "omega_up_uncertainty": "half-width of the interval the run-up jump lies in (refined)",
+    "omega_down_uncertainty": "half-width of the interval the run-down jump lies in (refined)",
+    "bistable_width_uncertainty": "uncertainty of bistable_width: the sum of the jump speeds' uncertainties",
+}
+
+
+def _check_input(ds, var: str) -> None:
+    if not isinstance(ds, xr.Dataset):
+        raise TypeError(f"refine_jumps: expected the xarray Dataset of a sweep or a study, got {type(ds).__name__}.")
+    missing = [k for k in ("parameters", "solver") if k not in ds.attrs]
+    if "end_state" not in ds.data_vars or missing:
+        raise InputError(
+            "refine_jumps: the result has no stored end states (variable 'end_state') or lacks its "
+            "'parameters'/'solver' record; run the sweep or study again with this version of dualrotor-jax."
+        )
+    if var not in _DYNAMIC:
+        raise InputError(f"refine_jumps: var={var!r} is not a dynamic variable the branches recompute; "
+                         f"choose one of {', '.join(_DYNAMIC)}.")
+
+
+def _resolution(resolution) -> float:
+    value = angular_speed(resolution, name="resolution")
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"refine_jumps: resolution = {resolution!r}: must be a speed > 0 (rad/s).")
+    return value
+
+
+def _grid_params(ds: xr.Dataset, grid_dims: tuple, grid_shape: tuple):
+    """The parameter set of every grid point (a batch over the flattened grid): the
+    recorded values, with a grid coordinate where it varies a parameter and the
+    per-member lists of a batch indexed by ``member``."""
+    pdict = json.loads(ds.attrs["parameters"])
+    allow = bool(pdict.pop("allow_any_lam", {"value": False})["value"])
+    sets = []
+    for idx in np.ndindex(*grid_shape):
+        point = dict(zip(grid_dims, idx))
+        values = {}
+        for name, entry in pdict.items():
+            if name in ds.coords and ds[name].ndim and set(ds[name].dims) <= set(grid_dims):
+                values[name] = ds[name].isel({d: point[d] for d in ds[name].dims}).item()
+            elif isinstance(entry["value"], list):
+                values[name] = entry["value"][point["member"]]
+            else:
+                values[name] = entry["value"]
+        sets.append(default_params(allow_any_lam=allow, **values))
+    return stack_params(sets)
+
+
+def _fine_speeds(start: float, end: float, resolution: float, lo: float, hi: float) -> np.ndarray:
+    """From ``start`` (excluded) towards ``end`` and as far again beyond it, in equal
+    steps of at most ``resolution`` that land on ``end``; kept within ``[lo, hi]``."""
+    n = max(1, int(math.ceil(abs(end - start) / resolution - 1e-9)))
+    h = (end - start) / n
+    s = start + h * np.arange(1, 2 * n + 1)
+    return s[(s >= lo - 1e-9) & (s <= hi + 1e-9)]
+
+
+def _jobs(coarse: xr.Dataset, last: xr.Dataset, curves, grid_shape: tuple, resolution: float) -> list[dict]:
+    """One job per jump: the grid point, region and direction, the index of the
+    speed to continue from and the fine speeds in the order of travel."""
+    s = curves.speeds
+    lo, hi = float(s[0]), float(s[-1])
+    jobs = []
+    for idx in np.ndindex(*grid_shape):
+        for r in range(coarse.sizes["region"]):
+            for direction, name in ((0, "omega_up"), (1, "omega_down")):
+                mid = float(coarse[name].values[idx + (r,)])
+                start = float(last[name].values[idx + (r,)])
+                if math.isnan(mid) or math.isnan(start):
+                    continue
+                end = 2.0 * mid - start  # the other end of the interval the jump spans
+                i = int(np.argmin(np.abs(s - start)))
+                jobs.append({"point": idx, "region": r, "direction": direction, "start": i,
+                             "bracket": abs(end - start), "speeds": _fine_speeds(s[i], end, resolution, lo, hi)})
+    return [j for j in jobs if j["speeds"].size]
+
+
+def _schedules(jobs: list[dict], batch, config: SweepConfig) -> dict:
+    """Fine speeds of every job, padded to one length by repeating the last speed,
+    with the windows of the sweep's step rule over the whole batch."""
+    n = max(j["speeds"].size for j in jobs)
+    speeds = np.stack([np.concatenate([j["speeds"], np.full(n - j["speeds"].size, j["speeds"][-1])]) for j in jobs])
+    flat = speeds.ravel()
+    n_settle, dt_settle, n_record, dt_record = step_schedule(
+        config, flat, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
+    )
+    shape = speeds.shape
+    return {"speeds": speeds, "n_settle": n_settle.reshape(shape), "dt_settle": dt_settle.reshape(shape),
+            "n_record": n_record.reshape(shape), "dt_record": dt_record.reshape(shape)}
+
+
+def _check_windows(ds: xr.Dataset, batch, config: SweepConfig, speeds: np.ndarray) -> None:
+    """The step rule reproduces the result's own steps (else the fine windows would not
+    be the sweep's)."""
+    _, dt_settle, _, dt_record = step_schedule(
+        config, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
+    )
+    order = np.argsort(np.asarray(ds["speed"]))
+    recorded = (np.asarray(ds["dt_settle"])[order], np.asarray(ds["dt_record"])[order])
+    if not (np.allclose(dt_settle, recorded[0], rtol=1e-12) and np.allclose(dt_record, recorded[1], rtol=1e-12)):
+        warnings.warn("refine_jumps: the recorded steps differ from the step rule over this result's grid "
+                      "(a selection of a larger study?); the fine windows follow the rule over this grid.",
+                      UserWarning, stacklevel=3)
+
+
+def _locate(job: dict, values: np.ndarray, start_value: float, jump_rtol: float, thr_abs: float, jump_speed: str):
+    """``(omega, jump, uncertainty)`` of one job's fine sequence, or None where it has
+    no abrupt step. Speeds and values are put in ascending order first."""
+    speeds = np.concatenate([[job["s0"]], job["speeds"]])
+    values = np.concatenate([[start_value], values[: job["speeds"].size]])
+    if job["direction"] == 1:  # the run-down travels towards lower speeds
+        speeds, values = speeds[::-1], values[::-1]
+    falls = _steps(values, jump_rtol, thr_abs)
+    n = values.size - 1
+    order = range(0, n) if job["direction"] == 0 else range(n - 1, -1, -1)
+    found = _composite(falls, order, 0, n - 1)
+    if found is None:
+        return None
+    k_lo, k_hi = found
+    a, b = float(speeds[k_lo]), float(speeds[k_hi + 1])
+    if jump_speed == "midpoint":
+        omega = 0.5 * (a + b)
+    else:  # the last speed before the jump in the direction of travel
+        omega = a if job["direction"] == 0 else b
+    return omega, float(values[k_lo] - values[k_hi + 1]), 0.5 * (b - a)
+
+
+def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str = "dynamic_load",
+                 config: SweepConfig | None = None, **jump_options) -> xr.Dataset | xr.DataTree:
+    """The jumps of :func:`find_jumps`, with their speeds resolved to ``resolution``.
+
+    For every jump ``find_jumps`` finds (each grid point, region and direction), the
+    branch is continued from the state the sweep stored at the last speed before the
+    jump (``end_state``), in equal steps of at most ``resolution`` across the
+    interval the jump spans and as far again beyond it, with the sweep's windows per
+    speed (settle window, then the record window of Eq. 3). The jump is located in
+    the fine sequence by ``find_jumps``'s rule (step 4) with its thresholds, and its
+    speed read off as ``find_jumps`` would (``jump_speed``). All jumps run as one
+    batch in one compiled program.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset or xarray.DataTree
+        A result of :func:`sweep` or :func:`run_study` (a DataTree: each group).
+    resolution : float or str
+        The fine speed step (rad/s, or a string with units: ``"1 rad/s"``, ``"10 rpm"``).
+    var : str
+        The dynamic variable whose jumps are refined (default ``"dynamic_load"``, N).
+    config : SweepConfig, optional
+        Windows of the fine speeds; default: the solver settings the result records.
+    **jump_options
+        Passed to :func:`find_jumps` (``rtol``, ``atol``, ``jump_speed``, ``regions``, ...).
+
+    Returns
+    -------
+    xarray.Dataset or xarray.DataTree
+        ``find_jumps``'s result with ``omega_up``, ``omega_down``, ``bistable_width``,
+        ``jump_up`` and ``jump_down`` refined, and ``omega_up_uncertainty``,
+        ``omega_down_uncertainty``, ``bistable_width_uncertainty`` (rad/s): half the
+        fine interval a jump lies in (half the coarse one where the fine sequence
+        showed no abrupt step, which keeps the coarse values; a ``UserWarning`` says
+        how many). ``bistable_lo`` / ``bistable_hi`` stay on the coarse grid. The
+        attr ``jump_refinement`` (JSON) records the resolution and the counts.
+    """
+    if isinstance(ds, xr.DataTree):
+        return xr.DataTree.from_dict(
+            {f"/{n.name}": refine_jumps(n.to_dataset(), resolution, var=var, config=config, **jump_options)
+             for n in ds.children.values()}
+        ).assign_attrs(ds.attrs)
+    _check_input(ds, var)
+    resolution = _resolution(resolution)
+    config = SweepConfig.from_dict(json.loads(ds.attrs["solver"])) if config is None else config
+    jump_speed = jump_options.get("jump_speed", "midpoint")
+    coarse = find_jumps(ds, var, **jump_options)
+    with warnings.catch_warnings():  # the same warnings as the call above
+        warnings.simplefilter("ignore")
+        last = find_jumps(ds, var, **{**jump_options, "jump_speed": "last"})
+        mid = coarse if jump_speed == "midpoint" else find_jumps(ds, var, **{**jump_options, "jump_speed": "midpoint"})
+    curves = _curves(ds[var])
+    grid_shape = curves.up.shape[:-1]
+    batch = _grid_params(ds, curves.grid_dims, grid_shape)
+    _check_windows(ds, batch, config, curves.speeds)
+    jobs = _jobs(mid, last, curves, grid_shape, resolution)
+    result = _refined(coarse, ds, var, jobs, batch, config, curves, grid_shape, jump_speed)
+    result.attrs["jump_refinement"] = json.dumps(
+        {"resolution_rad_s": resolution, "var": var, "jumps": len(jobs),
+         "unresolved": int(result.attrs.pop("_unresolved")), "solver": config.to_dict()}
+    )
+    return result
+
+
+def _refined(coarse, ds, var, jobs, batch, config, curves, grid_shape, jump_speed) -> xr.Dataset:
+    res = coarse.copy(deep=True)
+    for k, long_name in _UNCERTAINTY.items():
+        res[k] = coarse["omega_up"].copy(data=np.full(coarse["omega_up"].shape, np.nan))
+        res[k].attrs = {"units": coarse["omega_up"].attrs.get("units", "rad/s"), "long_name": long_name}
+    res.attrs["_unresolved"] = 0
+    if not jobs:
+        return res
+    threshold = json.loads(coarse.attrs["jump_detection"])
+    flat = {idx: i for i, idx in enumerate(np.ndindex(*grid_shape))}
+    members = [flat[j["point"]] for j in jobs]
+    params = take_members(batch, members)
+    state = np.asarray(ds["end_state"].transpose(*curves.grid_dims, "direction", "speed", "state"))
+    order = np.argsort(np.asarray(ds["speed"]))
+    directions = [str(d) for d in np.asarray(ds["direction"])]
+    starts = np.stack([state[j["point"] + (directions.index("up" if j["direction"] == 0 else "down"),)][order][j["start"]]
+                       for j in jobs])
+    out = continue_branches(params, _schedules(jobs, batch, config), starts, config)
+    branch = (curves.up, curves.down)
+    for n, job in enumerate(jobs):
+        job["s0"] = float(curves.speeds[job["start"]])
+        start_value = float(branch[job["direction"]][job["point"]][job["start"]])
+        located = None
+        if not np.any(out["status"][n][: job["speeds"].size]):
+            located = _locate(job, out[var][n], start_value, threshold["jump_rtol"], threshold["atol_used"], jump_speed)
+        at = job["point"] + (job["region"],)
+        names = ("omega_up", "jump_up", "omega_up_uncertainty") if job["direction"] == 0 else \
+            ("omega_down", "jump_down", "omega_down_uncertainty")
+        if located is None:
+            res.attrs["_unresolved"] += 1
+            res[names[2]].values[at] = 0.5 * job["bracket"]
+            continue
+        for name, value in zip(names, located):
+            res[name].values[at] = value
+    res["bistable_width"].values[...] = res["omega_up"].values - res["omega_down"].values
+    res["bistable_width_uncertainty"].values[...] = (res["omega_up_uncertainty"].values
+                                                     + res["omega_down_uncertainty"].values)
+    if res.attrs["_unresolved"]:
+        warnings.warn(f"refine_jumps: {res.attrs['_unresolved']} of {len(jobs)} jump(s) showed no abrupt step "
+                      "at the fine resolution (or failed); their coarse values are kept.", UserWarning, stacklevel=3)
+    return res
+

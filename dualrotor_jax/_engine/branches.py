@@ -1,0 +1,92 @@
+"""Continuing many branches at once, each from a stored state over speeds of its own.
+
+A sweep stores, at every speed and direction, the state it continues from
+(``end_state``: the Eq. (1) state and the continuous phases,
+:data:`~dualrotor_jax._engine.continuation.END_STATE`). :func:`continue_branches`
+takes a batch of such starting points, each with its own parameters and its own
+speed schedule (the fine speeds across one jump), and runs every branch through the
+same speed step as the sweep (:func:`~dualrotor_jax._engine.continuation.run_branch`:
+settle window, then the record window's statistics). The branches are ``vmap``-ed
+(members first): each has its own window lengths, so they cannot share one
+members-last ODE. One compiled program per shape (branches, speeds, roller padding).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._params.groups import Params
+from .._physics.rotor import N_STATE
+from .config import SweepConfig
+from .continuation import SPEED_OUTPUTS, run_branch
+from .x64 import float64
+
+__all__ = ["continue_branches"]
+
+_COMPILED: dict = {}
+
+
+def _branches_program(params: Params, schedule, state, n_max: int, amplitude_bound: float):
+    def one(p, sched, s):
+        carry = (s[:N_STATE], s[N_STATE:], jnp.zeros((), jnp.int32))
+        return run_branch(p, sched, n_max, amplitude_bound, carry)[1]
+
+    return jax.vmap(one)(params, schedule, state)
+
+
+def _compiled(params, schedule, state, n_max: int, amplitude_bound: float):
+    key = (
+        jax.tree.structure(params),
+        tuple(np.shape(x) for x in jax.tree.leaves(params)),
+        tuple(np.shape(x) for x in schedule),
+        np.shape(state),
+        n_max,
+        amplitude_bound,
+        jax.default_backend(),
+    )
+    compiled = _COMPILED.get(key)
+    if compiled is None:
+        fn = jax.jit(_branches_program, static_argnames=("n_max", "amplitude_bound"))
+        compiled = fn.lower(params, schedule, state, n_max=n_max, amplitude_bound=amplitude_bound).compile()
+        _COMPILED[key] = compiled
+    return compiled
+
+
+@float64
+def continue_branches(params: Params, schedules: dict, state: np.ndarray, config: SweepConfig, *,
+                      n_max: int | None = None) -> dict:
+    """Continue ``branches`` branches, each from its own stored state (pure, compiled).
+
+    Parameters
+    ----------
+    params : Params
+        One parameter set per branch (leaves of shape ``(branches,)``).
+    schedules : dict
+        ``speeds`` (rad/s), ``n_settle``, ``dt_settle`` (s), ``n_record``, ``dt_record``
+        (s), each of shape ``(branches, speeds)``: the speeds each branch visits, in
+        its order of travel, with their windows
+        (:func:`~dualrotor_jax._engine.config.step_schedule`).
+    state : array, shape ``(branches, 19)``
+        The state each branch starts from (``end_state`` of a sweep: Eq. (1) state,
+        then the phases theta_1, theta_2, theta_c in rad).
+    config : SweepConfig
+        Its ``amplitude_bound`` marks failed branches, as in the sweep.
+    n_max : int, optional
+        Roller padding (default: the largest ``Nb``).
+
+    Returns
+    -------
+    dict of NumPy arrays of shape ``(branches, speeds)``
+        :data:`~dualrotor_jax._engine.continuation.SPEED_OUTPUTS` at each visited
+        speed (``end_state``: ``(branches, speeds, 19)``).
+    """
+    n_max = int(np.max(params.bearing.Nb)) if n_max is None else int(n_max)
+    sched = tuple(
+        np.asarray(schedules[k], np.float64) for k in ("speeds", "n_settle", "dt_settle", "n_record", "dt_record")
+    )
+    state = np.asarray(state, np.float64)
+    compiled = _compiled(params, sched, state, n_max, float(config.amplitude_bound))
+    out = jax.block_until_ready(compiled(params, sched, state))
+    return {name: np.asarray(v) for name, v in zip(SPEED_OUTPUTS, out)}

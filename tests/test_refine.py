@@ -1,0 +1,144 @@
+"""refine_jumps: jump speeds resolved below the speed grid from the stored end states.
+
+References: a whole sweep at the fine step (an independent run from the gravity
+equilibrium), and a fine continuation from the same stored state through the engine's
+single-member path (no vmap, no padding, its own schedule)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dualrotor_jax as dj
+from dualrotor_jax._engine.config import SweepConfig
+from dualrotor_jax._engine.continuation import run_branch
+from dualrotor_jax._engine.schedule import make_schedule
+from dualrotor_jax._params.batch import as_batch, take_members
+
+COARSE = np.arange(640.0, 921.0, 10.0)  # regions A (jumps near 665, 690 rad/s) and B (825, 895)
+FINE = 1.0
+
+
+@pytest.fixture(scope="module")
+def coarse_sweep():
+    return dj.sweep(dj.default_params(), COARSE, thermal=False)
+
+
+@pytest.fixture(scope="module")
+def refined(coarse_sweep):
+    return dj.refine_jumps(coarse_sweep, "1 rad/s")
+
+
+@pytest.mark.slow
+def test_refined_run_up_jump_equals_a_whole_fine_sweep(coarse_sweep, refined):
+    """The run-up leaves the upper branch where that branch ends: a sweep at the fine
+    step from the equilibrium finds the same jump speed within one fine step (the
+    run-down jump of region A is not compared: its lower branch rattles, and there the
+    history and the rounding move the jump by a few rad/s; see the README)."""
+    fine = dj.find_jumps(dj.sweep(dj.default_params(), np.arange(640.0, 721.0, FINE), thermal=False))
+    a = refined.sel(region="A")
+    assert abs(float(a.omega_up) - float(fine.sel(region="A").omega_up)) <= FINE
+    assert float(a.omega_up_uncertainty) == pytest.approx(FINE / 2)
+    # the refined jump lies inside the coarse bracket it came from
+    coarse = dj.find_jumps(coarse_sweep, jump_speed="last")
+    lo = float(coarse.sel(region="A").omega_up)
+    assert lo < float(a.omega_up) <= lo + 2 * (COARSE[1] - COARSE[0])
+
+
+def _fine_continuation(ds, start_speed, direction, stop_speed):
+    """Continue one branch from its stored end state with the engine's single-member
+    scan (the sweep's own windows), returning (speeds, dynamic load)."""
+    params, _ = as_batch(dj.default_params())
+    step = FINE if stop_speed > start_speed else -FINE
+    speeds = np.arange(start_speed + step, stop_speed + step / 2, step)
+    sched = make_schedule(params, np.sort(speeds), SweepConfig())
+    order = np.argsort(speeds)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    arrays = tuple(np.asarray(sched[k], np.float64)[rank] for k in ("speeds", "n_settle", "dt_settle", "n_record", "dt_record"))
+    state = ds.end_state.sel(direction=direction, speed=start_speed).values
+    import jax
+    import jax.numpy as jnp
+
+    with jax.enable_x64(True):
+        one = take_members(params, [0])
+        one = jax.tree.map(lambda x: x[0], one)
+        carry = (jnp.asarray(state[:16]), jnp.asarray(state[16:]), jnp.zeros((), jnp.int32))
+        _, out = jax.jit(run_branch, static_argnums=(2, 3))(one, arrays, int(one.bearing.Nb), 1e-3, carry)
+    return speeds, np.asarray(out[2])
+
+
+def _largest_step(speeds, values, direction):
+    """Midpoint of the fine interval with the largest change in the direction the jump
+    goes (run-up: a drop, run-down: a rise); speeds in the order of travel."""
+    change = np.diff(values)
+    k = int(np.argmin(change)) if direction == "up" else int(np.argmax(change))
+    return 0.5 * (speeds[k] + speeds[k + 1])
+
+
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_refined_jumps_equal_a_fine_continuation_from_the_same_state(coarse_sweep, refined, direction):
+    """Region B (periodic branches on both sides of its jumps): the refined jump speed
+    equals that of a fine sweep over the bracket from the same stored state."""
+    name = f"omega_{direction}"
+    start = float(dj.find_jumps(coarse_sweep, jump_speed="last").sel(region="B")[name])
+    sign = 1.0 if direction == "up" else -1.0
+    s, v = _fine_continuation(coarse_sweep, start, direction, start + sign * 20.0)
+    before = float(coarse_sweep.dynamic_load.sel(direction=direction, speed=start))
+    s, v = np.concatenate([[start], s]), np.concatenate([[before], v])
+    assert abs(_largest_step(s, v, direction) - float(refined.sel(region="B")[name])) <= FINE
+
+
+def test_refined_width_and_record(coarse_sweep, refined):
+    coarse = dj.find_jumps(coarse_sweep)
+    for region in ("A", "B"):
+        a, c = refined.sel(region=region), coarse.sel(region=region)
+        assert float(a.bistable_width) == pytest.approx(float(a.omega_up) - float(a.omega_down))
+        assert float(a.bistable_width_uncertainty) == pytest.approx(FINE)
+        assert float(a.jump_up) > 0 and float(a.jump_down) > 0
+        for name in ("omega_up", "omega_down"):  # within the coarse interval the jump spans, or next to it
+            assert abs(float(a[name]) - float(c[name])) <= 10.0 + FINE
+    assert refined.omega_up_uncertainty.attrs["units"] == "rad/s"
+    record = __import__("json").loads(refined.attrs["jump_refinement"])
+    assert record["resolution_rad_s"] == FINE and record["unresolved"] == 0
+
+
+def test_refuses_what_it_cannot_refine(coarse_sweep):
+    with pytest.raises(dj.InputError, match="end_state"):
+        dj.refine_jumps(coarse_sweep.drop_vars("end_state"))
+    with pytest.raises(dj.InputError, match="resolution"):
+        dj.refine_jumps(coarse_sweep, "0 rad/s")
+    with pytest.raises(dj.InputError, match="dynamic variable"):
+        dj.refine_jumps(coarse_sweep, 1.0, var="T_r")
+    with pytest.raises(TypeError):
+        dj.refine_jumps(coarse_sweep.dynamic_load)
+
+
+def test_study_file_jump_resolution(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = "2 rad/s"\n')
+    study = dj.read_study(f)
+    assert study.jump_resolution == 2.0
+    assert dj.StudyDefinition.from_record(study.to_record()).jump_resolution == 2.0
+    p = tmp_path / "plain.toml"
+    p.write_text("[speeds]\nstart = 600\nstop = 700\nstep = 10\n")
+    plain = dj.read_study(p)
+    assert plain.digest() == study.digest()  # a refinement does not change the dynamics
+    f.write_text('[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = -1\n')
+    with pytest.raises(dj.InputError, match=r"\[jumps\] resolution"):
+        dj.read_study(f)
+
+
+def test_cli_refines_the_jumps_of_a_run_and_of_a_file(tmp_path, capsys):
+    from dualrotor_jax._cli.main import main
+
+    study = tmp_path / "a.toml"
+    study.write_text('[speeds]\nstart = 660\nstop = 700\nstep = 10\n[solver]\nsettle_time = "0.1 s"\n'
+                     'record_revolutions = 6\n[jumps]\nresolution = "2 rad/s"\n')
+    out = tmp_path / "a.h5"
+    assert main(["run", str(study), "-o", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "refined to 2 rad/s" in text and "omega_up_uncertainty" in text
+    assert main(["info", str(out), "--refine-jumps", "5 rad/s"]) == 0
+    assert "refined to 5 rad/s" in capsys.readouterr().out
+    assert main(["info", str(out), "--refine-jumps", "-1"]) == 2
