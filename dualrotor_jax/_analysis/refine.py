@@ -25,7 +25,7 @@ import xarray as xr
 from .._engine.branches import continue_branches
 from .._engine.config import SweepConfig, step_schedule
 from .._engine.continuation import SPEED_OUTPUTS
-from .._params.batch import stack_params, take_members
+from .._params.batch import stack_params, take_members, unstack_params
 from .._params.errors import InputError
 from .._params.groups import default_params
 from .._params.units import angular_speed
@@ -180,7 +180,8 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
     Parameters
     ----------
     ds : xarray.Dataset or xarray.DataTree
-        A result of :func:`sweep` or :func:`run_study` (a DataTree: each group).
+        A result of :func:`sweep` or :func:`run_study` (a DataTree: every group, all
+        groups' jumps in one batch, with the step rule over all their members).
     resolution : float or str
         The fine speed step (rad/s, or a string with units: ``"1 rad/s"``, ``"10 rpm"``).
     var : str
@@ -201,13 +202,29 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
         how many). ``bistable_lo`` / ``bistable_hi`` stay on the coarse grid. The
         attr ``jump_refinement`` (JSON) records the resolution and the counts.
     """
-    if isinstance(ds, xr.DataTree):
-        return xr.DataTree.from_dict(
-            {f"/{n.name}": refine_jumps(n.to_dataset(), resolution, var=var, config=config, **jump_options)
-             for n in ds.children.values()}
-        ).assign_attrs(ds.attrs)
-    _check_input(ds, var)
     resolution = _resolution(resolution)
+    if isinstance(ds, xr.DataTree):
+        nodes = {n.name: n.to_dataset() for n in ds.children.values()}
+    else:
+        nodes = {"": ds}
+    for node in nodes.values():
+        _check_input(node, var)
+    plans = {name: _plan(node, resolution, var, config, jump_options) for name, node in nodes.items()}
+    # the step rule of a one-at-a-time study ran over all its groups' members together
+    rule = stack_params([m for plan in plans.values() for m in unstack_params(plan["batch"])])
+    jobs = [(name, job) for name, plan in plans.items() for job in plan["jobs"]]
+    outs = _run_jobs(jobs, plans, rule, var) if jobs else []
+    results = {name: _apply(plans[name], [(j, o) for (n, j), o in zip(jobs, outs) if n == name], resolution, var)
+               for name in nodes}
+    for name, node in nodes.items():
+        _check_windows(node, rule, plans[name]["config"], plans[name]["curves"].speeds)
+    if not isinstance(ds, xr.DataTree):
+        return results[""]
+    return xr.DataTree.from_dict({f"/{name}": r for name, r in results.items()}).assign_attrs(ds.attrs)
+
+
+def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> dict:
+    """The coarse jumps of one dataset and a job per jump (its fine speeds, start state)."""
     config = SweepConfig.from_dict(json.loads(ds.attrs["solver"])) if config is None else config
     jump_speed = jump_options.get("jump_speed", "midpoint")
     coarse = find_jumps(ds, var, **jump_options)
@@ -218,46 +235,49 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
     curves = _curves(ds[var])
     grid_shape = curves.up.shape[:-1]
     batch = _grid_params(ds, curves.grid_dims, grid_shape)
-    _check_windows(ds, batch, config, curves.speeds)
     jobs = _jobs(mid, last, curves, grid_shape, resolution)
-    result = _refined(coarse, ds, var, jobs, batch, config, curves, grid_shape, jump_speed)
-    result.attrs["jump_refinement"] = json.dumps(
-        {"resolution_rad_s": resolution, "var": var, "jumps": len(jobs),
-         "unresolved": int(result.attrs.pop("_unresolved")), "solver": config.to_dict()}
-    )
-    return result
+    state = np.asarray(ds["end_state"].transpose(*curves.grid_dims, "direction", "speed", "state"))
+    state = state[..., np.argsort(np.asarray(ds["speed"])), :]
+    directions = [str(d) for d in np.asarray(ds["direction"])]
+    flat = {idx: i for i, idx in enumerate(np.ndindex(*grid_shape))}
+    branch = (curves.up, curves.down)
+    for job in jobs:
+        d = directions.index("up" if job["direction"] == 0 else "down")
+        job["state"] = state[job["point"] + (d, job["start"])]
+        job["member"] = flat[job["point"]]
+        job["s0"] = float(curves.speeds[job["start"]])
+        job["v0"] = float(branch[job["direction"]][job["point"]][job["start"]])
+    return {"coarse": coarse, "jobs": jobs, "batch": batch, "curves": curves, "config": config,
+            "jump_speed": jump_speed}
 
 
-def _refined(coarse, ds, var, jobs, batch, config, curves, grid_shape, jump_speed) -> xr.Dataset:
+def _run_jobs(jobs: list, plans: dict, rule, var: str) -> list[dict]:
+    """Every job of every dataset in one batch through one compiled program."""
+    params = stack_params([unstack_params(take_members(plans[n]["batch"], [j["member"]]))[0] for n, j in jobs])
+    config = next(iter(plans.values()))["config"]
+    out = continue_branches(params, _schedules([j for _, j in jobs], rule, config),
+                            np.stack([j["state"] for _, j in jobs]), config)
+    return [{"status": out["status"][i], var: out[var][i]} for i in range(len(jobs))]
+
+
+def _apply(plan: dict, done: list, resolution: float, var: str) -> xr.Dataset:
+    """The coarse result with the jumps the fine runs located."""
+    coarse = plan["coarse"]
     res = coarse.copy(deep=True)
     for k, long_name in _UNCERTAINTY.items():
         res[k] = coarse["omega_up"].copy(data=np.full(coarse["omega_up"].shape, np.nan))
         res[k].attrs = {"units": coarse["omega_up"].attrs.get("units", "rad/s"), "long_name": long_name}
-    res.attrs["_unresolved"] = 0
-    if not jobs:
-        return res
     threshold = json.loads(coarse.attrs["jump_detection"])
-    flat = {idx: i for i, idx in enumerate(np.ndindex(*grid_shape))}
-    members = [flat[j["point"]] for j in jobs]
-    params = take_members(batch, members)
-    state = np.asarray(ds["end_state"].transpose(*curves.grid_dims, "direction", "speed", "state"))
-    order = np.argsort(np.asarray(ds["speed"]))
-    directions = [str(d) for d in np.asarray(ds["direction"])]
-    starts = np.stack([state[j["point"] + (directions.index("up" if j["direction"] == 0 else "down"),)][order][j["start"]]
-                       for j in jobs])
-    out = continue_branches(params, _schedules(jobs, batch, config), starts, config)
-    branch = (curves.up, curves.down)
-    for n, job in enumerate(jobs):
-        job["s0"] = float(curves.speeds[job["start"]])
-        start_value = float(branch[job["direction"]][job["point"]][job["start"]])
+    unresolved = 0
+    for job, out in done:
         located = None
-        if not np.any(out["status"][n][: job["speeds"].size]):
-            located = _locate(job, out[var][n], start_value, threshold["jump_rtol"], threshold["atol_used"], jump_speed)
+        if not np.any(out["status"][: job["speeds"].size]):
+            located = _locate(job, out[var], job["v0"], threshold["jump_rtol"], threshold["atol_used"], plan["jump_speed"])
         at = job["point"] + (job["region"],)
         names = ("omega_up", "jump_up", "omega_up_uncertainty") if job["direction"] == 0 else \
             ("omega_down", "jump_down", "omega_down_uncertainty")
         if located is None:
-            res.attrs["_unresolved"] += 1
+            unresolved += 1
             res[names[2]].values[at] = 0.5 * job["bracket"]
             continue
         for name, value in zip(names, located):
@@ -265,8 +285,11 @@ def _refined(coarse, ds, var, jobs, batch, config, curves, grid_shape, jump_spee
     res["bistable_width"].values[...] = res["omega_up"].values - res["omega_down"].values
     res["bistable_width_uncertainty"].values[...] = (res["omega_up_uncertainty"].values
                                                      + res["omega_down_uncertainty"].values)
-    if res.attrs["_unresolved"]:
-        warnings.warn(f"refine_jumps: {res.attrs['_unresolved']} of {len(jobs)} jump(s) showed no abrupt step "
-                      "at the fine resolution (or failed); their coarse values are kept.", UserWarning, stacklevel=3)
+    if unresolved:
+        warnings.warn(f"refine_jumps: {unresolved} of {len(done)} jump(s) showed no abrupt step at the fine "
+                      "resolution (or failed); their coarse values are kept.", UserWarning, stacklevel=3)
+    res.attrs["jump_refinement"] = json.dumps(
+        {"resolution_rad_s": resolution, "var": var, "jumps": len(done), "unresolved": unresolved,
+         "solver": plan["config"].to_dict()}
+    )
     return res
-
