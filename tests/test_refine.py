@@ -142,3 +142,21 @@ def test_cli_refines_the_jumps_of_a_run_and_of_a_file(tmp_path, capsys):
     assert main(["info", str(out), "--refine-jumps", "5 rad/s"]) == 0
     assert "refined to 5 rad/s" in capsys.readouterr().out
     assert main(["info", str(out), "--refine-jumps", "-1"]) == 2
+
+
+def test_a_one_at_a_time_study_is_refined_in_one_batch():
+    """Every group of a DataTree is refined (one batch for all), each within one fine
+    step of the group refined alone."""
+    cfg = dj.SweepConfig(settle_time=0.1, record_revolutions=6)
+    tree = dj.run_study({"e1": ["3 um", "4 um"], "e2": ["3 um"]}, np.arange(650.0, 711.0, 10.0),
+                        mode="one-at-a-time", config=cfg)
+    refined = dj.refine_jumps(tree, 2.0)
+    assert set(refined.children) == {"e1", "e2"}
+    assert refined.attrs["study_digest"] == tree.attrs["study_digest"]
+    alone = dj.refine_jumps(tree["e1"].to_dataset(), 2.0)
+    both = refined["e1"].to_dataset()
+    assert "omega_up_uncertainty" in both
+    for name in ("omega_up", "omega_down"):
+        a, b = alone[name].values, both[name].values
+        assert np.array_equal(np.isnan(a), np.isnan(b))
+        assert np.all(np.abs(a - b)[~np.isnan(a)] <= 2.0)

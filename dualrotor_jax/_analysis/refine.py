@@ -220,7 +220,9 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
         _check_windows(node, rule, plans[name]["config"], plans[name]["curves"].speeds)
     if not isinstance(ds, xr.DataTree):
         return results[""]
-    return xr.DataTree.from_dict({f"/{name}": r for name, r in results.items()}).assign_attrs(ds.attrs)
+    tree = xr.DataTree.from_dict({f"/{name}": r for name, r in results.items()})
+    tree.attrs.update(ds.attrs)
+    return tree
 
 
 def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> dict:
