@@ -3,13 +3,16 @@ jump speeds refined to 1 rad/s: a Markdown table with every number and its uncer
 
     .venv/bin/dualrotor run studies/paper.toml -o paper.h5
     .venv/bin/python studies/paper_findings.py paper.h5 [--resolution 1] [--json findings.json]
+        [--refined paper_refined.h5]   # reuse (or keep) the refined jumps
 
 A trend "holds" where it has the paper's sign between the lowest and the highest value
 of the parameter by more than the two values' uncertainties together, and no step
 between neighbouring values goes against it by more than theirs ("weakly" where the
 end-to-end change is at most twice the uncertainty). Jump speeds are ``refine_jumps``
 midpoints, +- half the fine step; widths +- the sum of their jump speeds'
-uncertainties. A region absent at a grid value is "-".
+uncertainties. A region absent at a grid value is "-". An unbalance "acts on its region
+only" where the other region's run-up jump speed moves by less than a fifth of its own
+region's over the paper's range.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import pathlib
 import warnings
 
 import numpy as np
@@ -56,13 +60,21 @@ def _series(refined, axis: str, region: str, name: str):
 
 def _row(refined, axis, region, name, digits=0):
     v, u, x = _series(refined, axis, region, name)
-    return ", ".join(_fmt(a, b, digits) for a, b in zip(v, u)), v, u
+    shown = u if name.startswith(("omega", "bistable")) else [None] * len(u)
+    return ", ".join(_fmt(a, b, digits) for a, b in zip(v, shown)), v, u
+
+
+def _span(values) -> float:
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    return float(v.max() - v.min()) if v.size else math.nan
 
 
 def findings(tree, refined) -> list[dict]:
     rows = []
-    base = refined["e1"].sel(e1=4e-6, method="nearest")
-    ds0 = tree["e1"].to_dataset().sel(e1=4e-6, method="nearest")
+    e1 = json.loads(tree.attrs["parameters"])["e1"]["value"]  # the base point: the defaults
+    base = refined["e1"].sel(e1=e1, method="nearest")
+    ds0 = tree["e1"].to_dataset().sel(e1=e1, method="nearest")
     text = "; ".join(
         f"{r}: ω_down {_fmt(float(base.sel(region=r).omega_down), float(base.sel(region=r).omega_down_uncertainty), 1)}, "
         f"ω_up {_fmt(float(base.sel(region=r).omega_up), float(base.sel(region=r).omega_up_uncertainty), 1)} rad/s, "
@@ -96,7 +108,8 @@ def findings(tree, refined) -> list[dict]:
         rows.append({"finding": f"{axis} acts on region {region} only; {axis} ↑: jump frequency ↑, amplitude ↑, interval narrower (Fig. {fig})",
                      "engine": f"{region}: ω_up {w_text} rad/s, ΔF_b {a_text} N, width {b_text} rad/s; {other}'s ω_up {o_text} for {axis} = {x} µm",
                      "holds": f"frequency {trend(w, wu, +1)}, amplitude {trend(a, [0] * len(a), +1)}, narrower {trend(b, bu, -1)}; "
-                              f"{other} still: {'yes' if trend(o, ou, +1) == 'no' and trend(o, ou, -1) == 'no' else 'no'}"})
+                              f"{other} still: {'yes' if _span(o) < 0.2 * _span(w) else 'no'} "
+                              f"({other} moves {_span(o):.1f}, {region} {_span(w):.1f} rad/s)"})
     for axis, fig, scale, unit, sign in (("delta0", 15, 1e6, "µm", -1), ("Kb", 16, 1e-8, "e8", +1), ("Nb", 17, 1, "", +1)):
         r = refined[axis]
         x = ", ".join(f"{v * scale:g}" for v in r[axis].values)
@@ -125,11 +138,18 @@ def main(argv=None) -> int:
     parser.add_argument("result", help="the paper study's result file (dualrotor run studies/paper.toml)")
     parser.add_argument("--resolution", default="1 rad/s")
     parser.add_argument("--json", help="also write the rows as JSON")
+    parser.add_argument("--refined", help="file of the refined jumps: read if it exists, else written")
     args = parser.parse_args(argv)
     tree = dj.load(args.result)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        refined = {n.name: n.to_dataset() for n in dj.refine_jumps(tree, args.resolution).children.values()}
+    if args.refined and pathlib.Path(args.refined).exists():
+        refined_tree = dj.load(args.refined)
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            refined_tree = dj.refine_jumps(tree, args.resolution)
+        if args.refined:
+            dj.save(refined_tree, args.refined)
+    refined = {n.name: n.to_dataset() for n in refined_tree.children.values()}
     rows = findings(tree, refined)
     print("| paper's finding | this engine (jump speeds refined to %s) | holds? |" % args.resolution)
     print("|---|---|---|")

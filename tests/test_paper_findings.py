@@ -77,6 +77,16 @@ def test_fewer_rollers_do_not_raise_the_jump_speeds_and_lower_the_jump(paper):
     assert run_up_peak(ds.sel(Nb=16), 800, 960)[0] < 0.95 * run_up_peak(ds.sel(Nb=24), 800, 960)[0]
 
 
+def test_refined_jump_speeds_rise_with_the_roller_number(paper):
+    """Refined to 2 rad/s (refine_jumps, from the stored end states), the run-up jump of
+    region B rises with Nb by more than the uncertainties: the trend the 20 rad/s grid
+    cannot resolve (the full study at 1 rad/s: 880.5 at Nb = 16, 890.5 at 24)."""
+    refined = dj.refine_jumps(paper["Nb"].to_dataset(), "2 rad/s").sel(region="B")
+    up, u = refined.omega_up, refined.omega_up_uncertainty
+    assert float(u.max()) <= 1.0 + 1e-12
+    assert float(up.sel(Nb=24) - up.sel(Nb=16)) > float(u.sel(Nb=24) + u.sel(Nb=16))
+
+
 def test_speed_ratio_moves_region_A(paper):
     """lambda up: omega_A down (the HP unbalance drives A). At lam = 1.1 this coarse grid
     finds one loop, at 820-840 rad/s, which the LP unbalance drives (doubling e1 moves

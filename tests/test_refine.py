@@ -142,6 +142,7 @@ def test_cli_refines_the_jumps_of_a_run_and_of_a_file(tmp_path, capsys):
     assert main(["info", str(out), "--refine-jumps", "5 rad/s"]) == 0
     assert "refined to 5 rad/s" in capsys.readouterr().out
     assert main(["info", str(out), "--refine-jumps", "-1"]) == 2
+    assert main(["info", str(out), "--refine-jumps", "5"]) == 0  # a bare number is rad/s
 
 
 def test_a_one_at_a_time_study_is_refined_in_one_batch():

@@ -83,6 +83,14 @@ def _check_plot_folder(folder) -> None:
         raise CLIError(f"--plot {folder}: the folder {existing} is not writable.")
 
 
+def _resolution_arg(text: str):
+    """``--refine-jumps``: a bare number is rad/s, a string carries its unit."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
     """The jump table of a result's dynamic load, refined where ``resolution`` is given."""
     if resolution is None:
@@ -221,7 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true",
                      help="resume or start: complete an interrupted run from its checkpoint OUT.h5.partial, or start if there is none")
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
-    run.add_argument("--refine-jumps", metavar="RES", help="refine the jump speeds to RES rad/s (e.g. 1, or '1 rad/s'; "
+    run.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s (e.g. 1, or '1 rad/s'; "
                      "dualrotor_jax.refine_jumps); overrides the study's [jumps] resolution")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default 1; e.g. the number of cores)")
@@ -232,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     info = sub.add_parser("info", help="describe a result file: dims, grid, failures, jumps")
     info.add_argument("file")
-    info.add_argument("--refine-jumps", metavar="RES", help="refine the jump speeds to RES rad/s from the file's stored end states")
+    info.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s from the file's stored end states")
     info.set_defaults(func=_cmd_info)
 
     plot = sub.add_parser("plot", help="plot variables of a result file")
