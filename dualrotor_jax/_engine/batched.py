@@ -19,7 +19,8 @@ from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
 from . import progress
-from .continuation import SPEED_OUTPUTS, member_sweep
+from .continuation import member_sweep, speed_outputs
+from .orders import tracked_orders
 
 __all__ = ["integrate_batch", "default_threads", "MEMBERS_LAST_FROM"]
 
@@ -32,15 +33,15 @@ EXECUTION_COUNT = 0
 
 
 def _integrate_program(params: Params, schedule, n_max: int, amplitude_bound: float, layout: str,
-                       reports: bool = False):
+                       reports: bool = False, orders: tuple = ()):
     # ``reports`` is static: a program with progress callbacks is traced and cached
     # apart from the one without (which stays exactly the program it always was)
     global TRACE_COUNT
     TRACE_COUNT += 1
     with progress.tracing_reports(reports):
         if layout == "vmap":  # members first: one member's ODE, vmapped
-            return jax.vmap(lambda p: member_sweep(p, schedule, n_max, amplitude_bound))(params)
-        out = member_sweep(params, schedule, n_max, amplitude_bound)  # (2, speeds, members)
+            return jax.vmap(lambda p: member_sweep(p, schedule, n_max, amplitude_bound, orders))(params)
+        out = member_sweep(params, schedule, n_max, amplitude_bound, orders)  # (2, speeds[, orders], members)
         return tuple(jnp.moveaxis(v, -1, 0) for v in out)
 
 
@@ -95,7 +96,7 @@ def default_threads() -> int:
     return n
 
 
-def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str):
+def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str, orders: tuple = ()):
     """The compiled batched sweep for a shard's shape, compiled once per shape
     (and backend) and shared by the threads; with per-speed progress callbacks
     where a reporter is installed (:mod:`.progress`), a program of its own."""
@@ -110,14 +111,16 @@ def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, la
         backend,
         layout,
         reports,
+        orders,
     )
     compiled = _COMPILED.get(key)
     if compiled is None:
         options = CPU_COMPILER_OPTIONS if backend == "cpu" else None
-        fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout", "reports"),
+        fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout", "reports", "orders"),
                      compiler_options=options)
         with progress.compiling():
-            lowered = fn.lower(shard, sched, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout, reports=reports)
+            lowered = fn.lower(shard, sched, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout, reports=reports,
+                               orders=orders)
             compiled = lowered.compile()
         _COMPILED[key] = compiled
     return compiled
@@ -142,6 +145,7 @@ def integrate_batch(
     threads: int | None = None,
     layout: str | None = None,
     min_members_per_thread: int = MIN_MEMBERS_PER_THREAD,
+    orders: tuple | None = None,
 ) -> dict:
     """The compiled batched sweep: NumPy outputs of shape ``(members, 2, speeds)``.
 
@@ -159,6 +163,12 @@ def integrate_batch(
     ``layout`` (``"vmap"`` or ``"members-last"``; default: ``"vmap"`` below
     :data:`MEMBERS_LAST_FROM` members) and ``min_members_per_thread`` are private
     seams for the tests, which check that neither changes a result.
+
+    ``orders`` (default: :func:`~dualrotor_jax._engine.orders.tracked_orders` of
+    ``config.orders``, i.e. 1xLP, 1xHP and the user's) are the orders tracked in the
+    record window, a static argument of the compiled program; ``()`` (a private seam
+    for the benchmark) compiles the program without order tracking, whose outputs
+    then lack the order variables.
     """
     global EXECUTION_COUNT
     EXECUTION_COUNT += 1
@@ -183,12 +193,13 @@ def integrate_batch(
     largest = MAX_MEMBERS_PER_SHARD if threads == 1 else min(MAX_MEMBERS_PER_SHARD, THREADED_SHARD)
     n = 1 if layout == "vmap" else max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // largest))
     shards = _shards(batch, n)
-    compiled = _compiled_sweep(shards[0], sched, n_max, float(config.amplitude_bound), layout)
+    orders = tracked_orders(config.orders) if orders is None else tuple(orders)
+    compiled = _compiled_sweep(shards[0], sched, n_max, float(config.amplitude_bound), layout, orders)
     with progress.chunk_weight(size if layout == "vmap" else len(shards)):
         outs = _execute(compiled, shards, sched, threads)
     return {
         name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
-        for k, name in enumerate(SPEED_OUTPUTS)
+        for k, name in enumerate(speed_outputs(orders))
     }
 
 

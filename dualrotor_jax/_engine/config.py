@@ -14,6 +14,7 @@ import equinox as eqx
 import numpy as np
 
 from .._params.errors import InputError
+from .orders import DEFAULT_ORDERS, check_user_orders, order_label, tracked_orders
 
 __all__ = ["SweepConfig"]
 
@@ -40,6 +41,11 @@ class SweepConfig(eqx.Module):
     amplitude_bound : float
         A rotor RMS amplitude above this (m) marks the member as failed
         (``Status.AMPLITUDE_BOUND``); 100 times the default clearance.
+    orders : tuple of (p, q)
+        Orders ``p omega1 + q omega2`` tracked in the record window besides 1xLP
+        ``(1, 0)`` and 1xHP ``(0, 1)``, which every sweep tracks: e.g. ``((-1, 2),)``
+        for ``2 omega2 - omega1`` ("2xHP-1xLP"). Integers, ``|p|, |q| <= 20``
+        (``dualrotor_jax._engine.orders``; docs/model.md section 3).
     """
 
     steps_per_period: int = eqx.field(default=16, static=True)
@@ -47,6 +53,10 @@ class SweepConfig(eqx.Module):
     settle_time: float = eqx.field(default=0.35, static=True)
     record_revolutions: int = eqx.field(default=20, static=True)
     amplitude_bound: float = eqx.field(default=1e-3, static=True)
+    orders: tuple = eqx.field(default=(), static=True)
+
+    def __post_init__(self):
+        self.orders = check_user_orders(self.orders)
 
     def __check_init__(self):
         checks = [
@@ -73,13 +83,18 @@ class SweepConfig(eqx.Module):
             "settle_time_s": self.settle_time,
             "record_revolutions": self.record_revolutions,
             "amplitude_bound_m": self.amplitude_bound,
+            "orders": [list(o) for o in tracked_orders(self.orders)],
+            "order_labels": [order_label(o) for o in tracked_orders(self.orders)],
         }
 
     @classmethod
     def from_dict(cls, record: dict) -> SweepConfig:
         """The configuration a :meth:`to_dict` record describes (a result's
         ``attrs["solver"]`` or a study record's ``"solver"``)."""
-        return cls(**{name: record[key] for name, key in _RECORD_KEYS.items() if key in record})
+        fields = {name: record[key] for name, key in _RECORD_KEYS.items() if key in record}
+        if "orders" in record:  # the record lists every tracked order, the defaults first
+            fields["orders"] = tuple(tuple(o) for o in record["orders"] if tuple(o) not in DEFAULT_ORDERS)
+        return cls(**fields)
 
 
 #: Field of :class:`SweepConfig` -> key of its :meth:`~SweepConfig.to_dict` record.

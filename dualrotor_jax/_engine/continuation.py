@@ -2,8 +2,9 @@
 
 At each LP speed the state and the continuous phases (docs/model.md section 1) carried
 from the previous speed are integrated over a settle window, then over a record
-window whose statistics (Eq. 3) are integrated alongside the state as augmented
-integral states (docs/model.md section 3: integrals, not trajectories). Run-up starts
+window whose statistics (Eq. 3) and order-tracking Fourier integrals (:mod:`.orders`)
+are integrated alongside the state as augmented integral states (docs/model.md
+section 3: integrals, not trajectories). Run-up starts
 from the gravity equilibrium at rest; run-down starts from the run-up's end state.
 
 Each window is one ``diffrax.diffeqsolve`` with the fixed-step :class:`RK4`. Time
@@ -32,6 +33,7 @@ import jax.numpy as jnp
 
 from .._params.groups import Params
 from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case
+from .orders import N_PER_ORDER, ORDER_OUTPUTS, order_integrand, order_results
 from .rk4 import RK4
 from .progress import speed_done
 from .status import Status
@@ -45,6 +47,7 @@ __all__ = [
     "state_field",
     "phase_rates",
     "SPEED_OUTPUTS",
+    "speed_outputs",
 ]
 
 #: Per-speed outputs of :func:`member_sweep`, in order.
@@ -74,7 +77,7 @@ def state_field(tau, y, args):
     return dt * rotor_vector_field(tau * dt, y, case)
 
 
-def _record_field(tau, y, args):
+def _record_rows(tau, y, args):
     case, dt = args
     q = y[:N_STATE]
     dq, Fx, Fy, n_contact = rotor_rhs(tau * dt, q, case)
@@ -84,7 +87,28 @@ def _record_field(tau, y, args):
             Fx, Fy, Fx * Fx, Fy * Fy, x1, y1, x1 * x1, y1 * y1, x2, y2, x2 * x2, y2 * y2, n_contact
         )
     )
-    return dt * jnp.concatenate([dq, integrand])
+    return dq, integrand, (x1, y1, x2, y2, Fx, Fy)
+
+
+def _record_field(tau, y, args):
+    dq, integrand, _ = _record_rows(tau, y, args)
+    return args[1] * jnp.concatenate([dq, integrand])
+
+
+def _record_field_tracking(orders):
+    """The record window's field with the order states of ``orders`` appended
+    (:mod:`.orders`); without orders, :func:`_record_field` itself."""
+    if not orders:
+        return _record_field
+
+    def field(tau, y, args):
+        case, dt = args
+        dq, integrand, signals = _record_rows(tau, y, args)
+        t = tau * dt  # the phases exactly as Eq. (1) forms them (shared sin/cos)
+        phi1, phi2 = case.phase0[0] + case.omega1 * t, case.phase0[1] + case.omega2 * t
+        return dt * jnp.concatenate([dq, integrand, order_integrand(orders, phi1, phi2, signals)])
+
+    return field
 
 
 _N_INTEGRALS = 13
@@ -145,7 +169,10 @@ def _window_statistics(integrals, duration):
     return amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b
 
 
-def _speed_step(params: Params, n_max: int, amplitude_bound: float):
+def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
+    record_field = _record_field_tracking(orders)
+    n_integrals = _N_INTEGRALS + N_PER_ORDER * len(orders)
+
     def step(carry, sched):
         y, phase, status = carry
         omega1, n_settle, dt_settle, n_record, dt_record = sched
@@ -160,19 +187,19 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         # quasi-periodic or rattling one, whose window statistics scatter.
         n_half = 0.5 * n_record
         T_half = n_half * dt_record
-        zeros = jnp.zeros((_N_INTEGRALS,) + y.shape[1:], y.dtype)
+        zeros = jnp.zeros((n_integrals,) + y.shape[1:], y.dtype)
 
         def record_half(carry, _):  # a scan of two, so that one solve is compiled
             y, phase, integrals = carry
             case = speed_case(params, omega1, phase, n_max)
-            y_aug, steps, fail = _window(_record_field, jnp.concatenate([y, zeros]), n_half, dt_record, case)
+            y_aug, steps, fail = _window(record_field, jnp.concatenate([y, zeros]), n_half, dt_record, case)
             y, part = y_aug[:N_STATE], y_aug[N_STATE:]
             phase = jnp.mod(phase + omegas * T_half, _TWO_PI)
-            return (y, phase, integrals + part), (steps, fail, _window_statistics(part, T_half)[2])
+            return (y, phase, integrals + part), (steps, fail, _window_statistics(part[:_N_INTEGRALS], T_half)[2])
 
         (y, phase, integrals), (steps, fails, halves) = jax.lax.scan(record_half, (y, phase, zeros), None, length=2)
         steps_r, fail_r = jnp.sum(steps), jnp.any(fails)
-        amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals, 2 * T_half)
+        amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals[:_N_INTEGRALS], 2 * T_half)
         variation = jnp.where(dynamic_load > 0, jnp.abs(halves[0] - halves[1]) / jnp.where(dynamic_load > 0, dynamic_load, 1.0), 0.0)
 
         finite = jnp.all(jnp.isfinite(y), axis=0) & jnp.isfinite(dynamic_load)
@@ -184,6 +211,9 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         status = status | new
         steps = jnp.broadcast_to(steps_s + steps_r, status.shape)
         out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, speed_done(steps))
+        if orders:
+            means = tuple(integrals[i] / (2 * T_half) for i in (4, 5, 8, 9, 0, 1))  # x1, y1, x2, y2, Fx, Fy
+            out = out + order_results(integrals[_N_INTEGRALS:], means, 2 * T_half)
         return (y, phase, status), out
 
     return step
@@ -208,17 +238,23 @@ def start_state(params: Params, n_max: int):
     return y0, jnp.zeros((3,) + batch, y0.dtype), status0
 
 
-def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry):
+def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry, orders=()):
     """Continue ``carry = (state, phases, status)`` over the speeds of ``schedule``,
     in the schedule's order.
 
-    Returns ``(final_carry, outputs)``; outputs are :data:`SPEED_OUTPUTS` over the
-    speeds, in the schedule's order.
+    Returns ``(final_carry, outputs)``; outputs are :func:`speed_outputs` of
+    ``orders`` over the speeds, in the schedule's order.
     """
-    return jax.lax.scan(_speed_step(params, n_max, amplitude_bound), carry, schedule)
+    return jax.lax.scan(_speed_step(params, n_max, amplitude_bound, orders), carry, schedule)
 
 
-def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
+def speed_outputs(orders=()) -> tuple[str, ...]:
+    """Names of the per-speed outputs: :data:`SPEED_OUTPUTS`, then, where orders are
+    tracked, the order outputs (:data:`~.orders.ORDER_OUTPUTS`, each over the orders)."""
+    return SPEED_OUTPUTS + (ORDER_OUTPUTS if orders else ())
+
+
+def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, orders=()):
     """Run-up then run-down of one member or of a whole batch, as one ODE (pure).
 
     Parameters
@@ -232,17 +268,21 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
         Roller padding, at least the batch's largest ``Nb``.
     amplitude_bound : float (static)
         RMS amplitude (m) above which a member is marked failed.
+    orders : tuple of (p, q) (static)
+        Orders ``p omega1 + q omega2`` tracked in the record window (:mod:`.orders`);
+        none by default.
 
     Returns
     -------
     tuple of arrays of shape ``(2, n_speeds, *batch)``
-        :data:`SPEED_OUTPUTS`, direction ``0 = up``, ``1 = down``, both in
-        increasing speed order; members last.
+        :func:`speed_outputs`, direction ``0 = up``, ``1 = down``, both in
+        increasing speed order; members last. The order outputs have shape
+        ``(2, n_speeds, orders, *batch)``.
     """
     carry = start_state(params, n_max)
     # run-up then run-down as one scan over the speeds there and back (one compiled
     # speed step instead of two), carrying the state through the top speed
     n = len(schedule[0])
     there_and_back = tuple(jnp.concatenate([jnp.asarray(a), jnp.asarray(a)[::-1]]) for a in schedule)
-    _, out = run_branch(params, there_and_back, n_max, amplitude_bound, carry)
+    _, out = run_branch(params, there_and_back, n_max, amplitude_bound, carry, orders)
     return tuple(jnp.stack([v[:n], v[n:][::-1]]) for v in out)

@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from .._engine.config import SweepConfig
+from .._engine.orders import order_label, tracked_orders
 from .._params.spec import group_meta
 from .._params.batch import stack_params
 from .._params.groups import Params, default_params
@@ -21,7 +22,7 @@ from .._engine.status import Status, status_table
 from .._version import __version__
 from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs
 
-__all__ = ["VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs", "select_members"]
+__all__ = ["VARIABLES", "ORDER_VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs", "select_members"]
 
 #: ``{name: (units, long_name)}`` of every result variable the package writes.
 VARIABLES: dict[str, tuple[str, str]] = {
@@ -38,9 +39,24 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "dt_record": ("s", "step in the record window"),
 }
 
+#: ``{name: (units, long_name)}`` of the order-tracking variables (dims ``order``,
+#: ``direction``, ``speed``; docs/model.md section 3): amplitude = RMS of the order's
+#: part of the orbit, phase = lag of x (or Fx) behind the order angle p phi1 + q phi2.
+ORDER_VARIABLES: dict[str, tuple[str, str]] = {
+    "order_amplitude_lp": ("m", "LP rotor order amplitude (RMS of the order's part of the orbit)"),
+    "order_phase_lp": ("degree", "LP rotor order phase (lag of x1 behind the order angle)"),
+    "order_amplitude_hp": ("m", "HP rotor order amplitude (RMS of the order's part of the orbit)"),
+    "order_phase_hp": ("degree", "HP rotor order phase (lag of x2 behind the order angle)"),
+    "order_amplitude_force": ("N", "bearing force order amplitude (RMS of the order's part of the force)"),
+    "order_phase_force": ("degree", "bearing force order phase (lag of Fx behind the order angle)"),
+}
+
 _COORDS = {
     "speed": ("rad/s", "LP rotor speed omega_1"),
     "direction": (None, "sweep direction"),  # a string coordinate: no units (CF)
+    "order": (None, "tracked order p omega_1 + q omega_2"),
+    "order_p": (DIMENSIONLESS, "order multiple p of the LP speed omega_1"),
+    "order_q": (DIMENSIONLESS, "order multiple q of the HP speed omega_2"),
 }
 
 
@@ -94,6 +110,10 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
     for name in ("amplitude_lp", "amplitude_hp", "dynamic_load", "mean_force_x", "mean_force_y", "stressed_rollers", "window_variation"):
         data_vars[name] = (dims, out[name].astype(np.float64))
     data_vars["status"] = (dims, out["status"].astype(np.int32))
+    orders = tracked_orders(config.orders)
+    for name in ORDER_VARIABLES:
+        if name in out:  # (member, direction, speed, order) -> order before direction
+            data_vars[name] = (("member", "order", "direction", "speed"), np.moveaxis(out[name], -1, 1).astype(np.float64))
     steps = out["num_steps"].astype(np.int64)
     expected = (sched["n_settle"] + sched["n_record"]).astype(np.int64)
     ok = out["status"] == 0
@@ -106,6 +126,10 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
         "speed": ("speed", np.asarray(sched["speeds"], dtype=np.float64)),
         "direction": ("direction", np.array(["up", "down"])),
     }
+    if any(name in out for name in ORDER_VARIABLES):
+        coords["order"] = ("order", np.array([order_label(o) for o in orders]))
+        coords["order_p"] = ("order", np.array([o[0] for o in orders], dtype=np.int64))
+        coords["order_q"] = ("order", np.array([o[1] for o in orders], dtype=np.int64))
     n = batch.batch_shape[0]
     coords["member"] = ("member", np.arange(n))
     for gname in ("rotor", "bearing", "operating", "thermal"):
@@ -116,10 +140,11 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
                 coords[fname] = ("member", values)
     ds = xr.Dataset(data_vars, coords=coords)
     for name in ds.data_vars:
-        units, long_name = VARIABLES[name]
+        units, long_name = {**VARIABLES, **ORDER_VARIABLES}[name]
         ds[name].attrs.update(units=units, long_name=long_name)
     for name, (units, long_name) in _COORDS.items():
-        ds[name].attrs.update(long_name=long_name, **({"units": units} if units else {}))
+        if name in ds.coords:
+            ds[name].attrs.update(long_name=long_name, **({"units": units} if units else {}))
     ds["member"].attrs.update(long_name="batch member")
     for gname in ("rotor", "bearing", "operating", "thermal"):
         for fname, meta in group_meta(type(getattr(batch, gname))).items():
@@ -129,7 +154,7 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
     ds["status"].attrs.update(flag_attrs(Status, ds.attrs["status_codes"], "status_flag"))
     if not batched:
         ds = ds.isel(member=0, drop=True)
-        ds = ds.drop_vars([c for c in ds.coords if c not in ("speed", "direction")], errors="ignore")
+        ds = ds.drop_vars([c for c in ds.coords if c not in ("speed", "direction", "order", "order_p", "order_q")], errors="ignore")
     return ds
 
 
