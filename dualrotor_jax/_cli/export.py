@@ -40,7 +40,21 @@ def _header(ds: xr.Dataset, name: str) -> str:
     return f"{name} [{units}]" if units and units != "1" else name
 
 
+def _orders_as_columns(ds: xr.Dataset) -> xr.Dataset:
+    """Each order variable as one variable per order (``order_amplitude_lp_1xLP``), so
+    that the table keeps one row per (grid point, direction, speed)."""
+    if "order" not in ds.dims:
+        return ds
+    out = ds.drop_dims("order")
+    for name in ds.data_vars:
+        if "order" in ds[name].dims:
+            for label in ds.order.values:
+                out[f"{name}_{label}"] = ds[name].sel(order=label, drop=True)
+    return out
+
+
 def _dataset_frame(ds: xr.Dataset):
+    ds = _orders_as_columns(ds)
     dims = [d for d in ds.dims]
     names = [v for v in ds.data_vars if set(ds[v].dims) <= set(dims) and ds[v].dims]
     frame = ds[names].to_dataframe(dim_order=dims).reset_index()

@@ -106,8 +106,10 @@ def _summary_lines(result) -> list[str]:
         lines.append(f"{head}dims: {dims}")
         s = ds.speed.values
         lines.append(f"{head}speeds: {s[0]:g} .. {s[-1]:g} rad/s ({s.size} speeds)")
+        if "order" in ds.coords:
+            lines.append(f"{head}orders tracked: {', '.join(str(o) for o in ds.order.values)}")
         for d in ds.dims:
-            if d not in ("direction", "speed", "member", "point") and d in ds.coords:
+            if d not in ("direction", "speed", "member", "point", "order") and d in ds.coords:
                 units = ds[d].attrs.get("units", "")
                 lines.append(f"{head}grid {d} [{units}]: {', '.join(f'{v:g}' for v in ds[d].values)}")
         if "status" in ds:

@@ -16,6 +16,7 @@
     lam = 1.2
     [solver]                    # optional overrides of SweepConfig
     settle_time = "0.35 s"
+    orders = [[-1, 2]]          # tracked besides 1xLP and 1xHP: 2 omega2 - omega1
     [plot]                      # optional: what `dualrotor run --plot` draws
     vars = ["dynamic_load", "T_r"]
 
@@ -52,7 +53,7 @@ _SECTIONS = {
     "grid": None,  # parameter names, checked separately
     "speeds": {"start", "stop", "step", "values"},
     "params": None,
-    "solver": {"steps_per_period", "max_dt", "settle_time", "record_revolutions", "amplitude_bound"},
+    "solver": {"steps_per_period", "max_dt", "settle_time", "record_revolutions", "amplitude_bound", "orders"},
     "plot": {"vars"},
 }
 _SOLVER_UNITS = {"max_dt": "s", "settle_time": "s", "amplitude_bound": "m"}
@@ -116,7 +117,14 @@ def _parse_solver(path, sec: dict) -> dict:
     out = {}
     for key, value in sec.items():
         where = f"[solver] {key}"
-        if key in _SOLVER_INTS:
+        if key == "orders":
+            ok = isinstance(value, list) and all(
+                isinstance(o, list) and len(o) == 2 and all(isinstance(c, int) and not isinstance(c, bool) for c in o) for o in value
+            )
+            if not ok:
+                raise _err(path, where, f"expected a list of [p, q] integer pairs (orders p omega1 + q omega2), got {value!r}.")
+            out[key] = tuple(tuple(o) for o in value)
+        elif key in _SOLVER_INTS:
             if not isinstance(value, int) or isinstance(value, bool):
                 raise _err(path, where, f"expected an integer, got {value!r}.")
             out[key] = value
