@@ -61,6 +61,9 @@ from ._plot.sweep import sweep_figure as sweep_figure
 from ._plot.operating_point import plot_response as plot_response
 from ._plot.campbell import plot_campbell as plot_campbell
 from ._plot.maps import plot_map as plot_map
+from ._plot.orders import plot_bode as plot_bode
+from ._plot.orders import plot_polar as plot_polar
+from ._plot.orders import plot_order_map as plot_order_map
 
 # Silent unless the application configures logging (``logging.basicConfig(level=logging.INFO)``
 # shows what ran, how long it took and where files went; ``dualrotor -v`` does it).

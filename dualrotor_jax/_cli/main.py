@@ -6,6 +6,7 @@
     dualrotor info OUT.h5
     dualrotor plot OUT.h5 [--var T_r --var F_b ...] [-o DIR]
     dualrotor plot OUT.h5 --map omega_up --x delta0 --y e1 --region B [-o DIR]
+    dualrotor plot OUT.h5 --bode 1xLP [--polar 1xLP] [--order-map] [--rotor lp|hp|force] [--at e1=4e-6] [-o DIR]
     dualrotor campbell [STUDY.toml] [--param NAME=VALUE ...] [--bearing open|static|VALUE] --plot DIR
     dualrotor export OUT.h5 --csv OUT.csv
     dualrotor point --speed 675 --branch up [--plot DIR] [-o OUT.h5]
@@ -45,6 +46,7 @@ from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
 from .errors import report_error
 from .maps import add_map_arguments, plot_maps
+from .orders import add_order_arguments, plot_orders, wants_orders
 from .export import add_parser as add_export_parser
 from .point import add_parser as add_point_parser
 from .point import parse_speeds
@@ -184,8 +186,8 @@ def _cmd_plot(args) -> int:
     result = load(args.file)
     outdir = pathlib.Path(args.output or ".")
     stem = figure_stem(result, pathlib.Path(args.file).stem)
-    sweeps = plot_result(result, args.var, outdir, stem=stem) if args.var or not args.map else []
-    for p in sweeps + plot_maps(result, args, outdir, stem):
+    sweeps = plot_result(result, args.var, outdir, stem=stem) if args.var or not (args.map or wants_orders(args)) else []
+    for p in sweeps + plot_maps(result, args, outdir, stem) + plot_orders(result, args, outdir, stem):
         print(f"plot {p}")
     return 0
 
@@ -224,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="variable to plot, by name or paper symbol (F_b, Q_l, n_b, ...); repeatable; "
                            "default (without --map): the study's [plot] vars, else F_b, LP amplitude and T_r")
     add_map_arguments(plot)
+    add_order_arguments(plot)
     plot.add_argument("-o", "--output", metavar="DIR", help="folder for the PNG files (default: .)")
     plot.set_defaults(func=_cmd_plot)
 

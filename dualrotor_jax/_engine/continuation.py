@@ -33,8 +33,8 @@ import jax.numpy as jnp
 
 from .._params.groups import Params
 from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case
-from .orders import N_PER_ORDER, ORDER_OUTPUTS, order_integrand, order_results
-from .rk4 import RK4
+from .orders import N_PER_ORDER, ORDER_OUTPUTS, order_results, order_tally
+from .rk4 import RK4, TallyRK4
 from .progress import speed_done
 from .status import Status
 
@@ -77,7 +77,7 @@ def state_field(tau, y, args):
     return dt * rotor_vector_field(tau * dt, y, case)
 
 
-def _record_rows(tau, y, args):
+def _record_field(tau, y, args):
     case, dt = args
     q = y[:N_STATE]
     dq, Fx, Fy, n_contact = rotor_rhs(tau * dt, q, case)
@@ -87,40 +87,32 @@ def _record_rows(tau, y, args):
             Fx, Fy, Fx * Fx, Fy * Fy, x1, y1, x1 * x1, y1 * y1, x2, y2, x2 * x2, y2 * y2, n_contact
         )
     )
-    return dq, integrand, (x1, y1, x2, y2, Fx, Fy)
+    return dt * jnp.concatenate([dq, integrand])
 
 
-def _record_field(tau, y, args):
-    dq, integrand, _ = _record_rows(tau, y, args)
-    return args[1] * jnp.concatenate([dq, integrand])
+def _tally_field(tau, y, args):
+    """:func:`_record_field` for :class:`TallyRK4`, which integrates it on the state's
+    first part; diffrax's structure checks see the whole ``(state, tally)``."""
+    if isinstance(y, tuple):
+        return _record_field(tau, y[0], args), jnp.zeros_like(y[1])
+    return _record_field(tau, y, args)
 
 
-def _record_field_tracking(orders):
-    """The record window's field with the order states of ``orders`` appended
-    (:mod:`.orders`); without orders, :func:`_record_field` itself."""
-    if not orders:
-        return _record_field
-
-    def field(tau, y, args):
-        case, dt = args
-        dq, integrand, signals = _record_rows(tau, y, args)
-        t = tau * dt  # the phases exactly as Eq. (1) forms them (shared sin/cos)
-        phi1, phi2 = case.phase0[0] + case.omega1 * t, case.phase0[1] + case.omega2 * t
-        return dt * jnp.concatenate([dq, integrand, order_integrand(orders, phi1, phi2, signals)])
-
-    return field
-
+#: Rows of the record state whose rate is ``dt`` times x1, y1, x2, y2, Fx, Fy.
+_SIGNAL_ROWS = tuple(N_STATE + i for i in (4, 5, 8, 9, 0, 1))
 
 _N_INTEGRALS = 13
 
 
-def solve_window(field, y0, n_steps, dt, case, *, saveat=None):
+def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
     """One window: ``n_steps`` fixed RK4 steps of ``dt`` seconds of ``field`` (time in
     steps, ``tau = t / dt``) from ``y0``; the diffrax solution (default: the end
-    state only). Shared by the sweep and by the operating-point analysis."""
+    state only). Shared by the sweep and by the operating-point analysis.
+    ``solver``: :class:`RK4` by default (the record window's order tracking passes
+    a :class:`TallyRK4`)."""
     return diffrax.diffeqsolve(
         diffrax.ODETerm(field),
-        RK4(),
+        RK4() if solver is None else solver,
         t0=jnp.zeros_like(dt),
         t1=n_steps,
         dt0=jnp.ones_like(dt),
@@ -134,10 +126,21 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None):
     )
 
 
-def _window(field, y0, n_steps, dt, case):
-    sol = solve_window(field, y0, n_steps, dt, case)
+def _window(field, y0, n_steps, dt, case, solver=None):
+    sol = solve_window(field, y0, n_steps, dt, case, solver=solver)
     failed = sol.result != diffrax.RESULTS.successful
-    return sol.ys[-1], sol.stats["num_steps"], failed
+    return jax.tree.map(lambda ys: ys[-1], sol.ys), sol.stats["num_steps"], failed
+
+
+def _record_window(y, zeros, n_half, dt_record, case, orders):
+    """One half of the record window: ``(state and integrals, steps, failed)``; with
+    ``orders``, the order states (:mod:`.orders`) appended to the integrals."""
+    y_aug = jnp.concatenate([y, zeros[:_N_INTEGRALS]])
+    if not orders:
+        return _window(_record_field, y_aug, n_half, dt_record, case)
+    solver = TallyRK4(tally_rate=order_tally(orders, _SIGNAL_ROWS))
+    (y_aug, tally), steps, fail = _window(_tally_field, (y_aug, zeros[_N_INTEGRALS:]), n_half, dt_record, case, solver)
+    return jnp.concatenate([y_aug, tally]), steps, fail
 
 
 def settle_window(case, y, phase, n_settle, dt_settle):
@@ -170,7 +173,6 @@ def _window_statistics(integrals, duration):
 
 
 def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
-    record_field = _record_field_tracking(orders)
     n_integrals = _N_INTEGRALS + N_PER_ORDER * len(orders)
 
     def step(carry, sched):
@@ -192,7 +194,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
         def record_half(carry, _):  # a scan of two, so that one solve is compiled
             y, phase, integrals = carry
             case = speed_case(params, omega1, phase, n_max)
-            y_aug, steps, fail = _window(record_field, jnp.concatenate([y, zeros]), n_half, dt_record, case)
+            y_aug, steps, fail = _record_window(y, zeros, n_half, dt_record, case, orders)
             y, part = y_aug[:N_STATE], y_aug[N_STATE:]
             phase = jnp.mod(phase + omegas * T_half, _TWO_PI)
             return (y, phase, integrals + part), (steps, fail, _window_statistics(part[:_N_INTEGRALS], T_half)[2])

@@ -6,7 +6,9 @@ continuous LP and HP unbalance phases (docs/model.md sections 1 and 3), so that
 the HP one's. Over the record window of length ``T`` the sweep integrates, as
 augmented states alongside the window statistics (no trajectory is stored),
 ``int cos theta_k``, ``int sin theta_k`` and ``int s cos theta_k``, ``int s sin theta_k``
-for ``s`` in ``x1, y1, x2, y2, Fx, Fy``. From them, with the window mean ``s_bar``
+for ``s`` in ``x1, y1, x2, y2, Fx, Fy``, by the rectangle rule on the RK4 steps
+(:func:`order_tally`: the states need no four stages each, which kept the cost of
+order tracking within the issue's 15 %). From them, with the window mean ``s_bar``
 removed (so that a static sag or a mean force never leaks into an order whose
 periods do not fill the window):
 
@@ -38,7 +40,7 @@ __all__ = [
     "tracked_orders",
     "check_user_orders",
     "order_label",
-    "order_integrand",
+    "order_tally",
     "order_results",
     "N_PER_ORDER",
 ]
@@ -117,16 +119,34 @@ def _angle(order, phi1, phi2):
     return angle
 
 
-def order_integrand(orders, phi1, phi2, signals):
-    """The integrands of the order states, ``N_PER_ORDER`` rows per order, shape
-    ``(N_PER_ORDER * len(orders), *batch)``; ``signals = (x1, y1, x2, y2, Fx, Fy)``."""
-    rows = []
-    for order in orders:
-        sin, cos = sincos(_angle(order, phi1, phi2))
-        rows += [cos, sin]
-        for s in signals:
-            rows += [s * cos, s * sin]
-    return jnp.stack(jnp.broadcast_arrays(*rows))
+def order_tally(orders, signal_rows):
+    """The rate of the order states for :class:`~dualrotor_jax._engine.rk4.TallyRK4`:
+    ``N_PER_ORDER`` rows per order, the rectangle rule over each step of ``dt`` from
+    its start ``t0`` (in steps). The six signals ``(x1, y1, x2, y2, Fx, Fy)`` times
+    ``dt`` are the rows ``signal_rows`` of the step's first stage ``k1``, which the
+    record window's field integrates anyway (its window statistics); the order angle
+    is formed from the phases exactly as Eq. (1) forms the unbalance angles, so that
+    the compiler shares the sine and cosine of 1xLP and 1xHP with that stage.
+
+    Over a window of whole periods of a periodic integrand the rectangle rule is the
+    trapezoidal rule, exact to rounding for the trigonometric polynomials a steady
+    response is made of; elsewhere its error is one step's share, ~1/steps (~1e-4).
+    """
+
+    def rate(tau0, y, k1, args):
+        case, dt = args
+        t = tau0 * dt
+        phi1, phi2 = case.phase0[0] + case.omega1 * t, case.phase0[1] + case.omega2 * t
+        signals = [k1[i] for i in signal_rows]
+        rows = []
+        for order in orders:
+            sin, cos = sincos(_angle(order, phi1, phi2))
+            rows += [dt * cos, dt * sin]
+            for s in signals:
+                rows += [s * cos, s * sin]
+        return jnp.stack(jnp.broadcast_arrays(*rows))
+
+    return rate
 
 
 def _amplitude_phase(Ic, Is, Ixc, Ixs, Iyc, Iys, mx, my, duration):

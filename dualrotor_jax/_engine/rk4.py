@@ -15,10 +15,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import ClassVar
 
+import equinox as eqx
 import jax
 from diffrax import RESULTS, AbstractSolver, AbstractTerm, LocalLinearInterpolation
 
-__all__ = ["RK4"]
+__all__ = ["RK4", "TallyRK4"]
 
 
 def _axpy(y, *terms):
@@ -42,16 +43,39 @@ class RK4(AbstractSolver):
     def init(self, terms, t0, t1, y0, args):
         return None
 
-    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
-        del solver_state, made_jump
+    @staticmethod
+    def _stages(terms, t0, t1, y0, args):
+        """One classical RK4 step: ``(y1, k1)``."""
         h = terms.contr(t0, t1)
         half = t0 + 0.5 * (t1 - t0)
         k1 = terms.vf_prod(t0, y0, args, h)
         k2 = terms.vf_prod(half, _axpy(y0, (0.5, k1)), args, h)
         k3 = terms.vf_prod(half, _axpy(y0, (0.5, k2)), args, h)
         k4 = terms.vf_prod(t1, _axpy(y0, (1.0, k3)), args, h)
-        y1 = _axpy(y0, (1 / 6, k1), (1 / 3, k2), (1 / 3, k3), (1 / 6, k4))
+        return _axpy(y0, (1 / 6, k1), (1 / 3, k2), (1 / 3, k3), (1 / 6, k4)), k1
+
+    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        del solver_state, made_jump
+        y1, _ = self._stages(terms, t0, t1, y0, args)
         return y1, None, dict(y0=y0, y1=y1), None, RESULTS.successful
 
     def func(self, terms, t0, y0, args):
         return terms.vf(t0, y0, args)
+
+
+class TallyRK4(RK4):
+    """RK4 on the first part of a state ``(y, tally)``, with ``tally`` summed by the
+    rectangle rule from the start of each step: ``tally += tally_rate(t0, y0, k1, args)``
+    (``k1``: the step's first stage, ``h f(t0, y0)``, which it reuses). For integrals
+    that need no RK4 accuracy and would otherwise cost four stages each (the order
+    tracking of the record window); ``y`` is integrated exactly as by :class:`RK4`.
+    """
+
+    tally_rate: Callable = eqx.field(static=True)
+
+    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        del solver_state, made_jump
+        y, tally = y0
+        y1, k1 = self._stages(terms, t0, t1, y, args)
+        out = (y1, tally + self.tally_rate(t0, y, k1, args))
+        return out, None, dict(y0=y0, y1=out), None, RESULTS.successful

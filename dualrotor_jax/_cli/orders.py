@@ -1,0 +1,62 @@
+"""``dualrotor plot FILE --bode 1xLP [--polar 1xHP] [--order-map] [--rotor lp|hp|force]
+[--at e1=4e-6]``: the order-tracking figures of a result
+(:mod:`~dualrotor_jax._plot.orders`).
+
+A study result has grid dims besides order, direction and speed: ``--at NAME=VALUE``
+(repeatable) picks the grid point (nearest value, SI), or ``NAME=#INDEX`` by index.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import xarray as xr
+
+from .._plot.orders import plot_bode, plot_order_map, plot_polar
+
+__all__ = ["add_order_arguments", "plot_orders", "wants_orders"]
+
+
+def add_order_arguments(parser) -> None:
+    """The order-tracking options of the ``plot`` subcommand."""
+    parser.add_argument("--bode", metavar="ORDER", action="append", default=[],
+                        help="Bode plot (amplitude and phase against speed) of ORDER (1xLP, 1xHP, ...; repeatable)")
+    parser.add_argument("--polar", metavar="ORDER", action="append", default=[], help="polar plot of ORDER (repeatable)")
+    parser.add_argument("--order-map", action="store_true", help="the amplitude of every tracked order against speed")
+    parser.add_argument("--rotor", default="lp", choices=("lp", "hp", "force"), help="whose orders (default lp)")
+    parser.add_argument("--at", metavar="NAME=VALUE", action="append", default=[],
+                        help="grid point of a study result for the order figures (NAME=VALUE nearest, NAME=#INDEX)")
+
+
+def wants_orders(args) -> bool:
+    return bool(args.bode or args.polar or args.order_map)
+
+
+def _point(result, at: list[str]) -> xr.Dataset:
+    if isinstance(result, xr.DataTree):
+        raise ValueError("--bode/--polar/--order-map need a sweep or a product/zip study; this file is a one-at-a-time tree.")
+    ds = result
+    for item in at:
+        name, sep, value = item.partition("=")
+        if not sep or name not in ds.dims:
+            raise ValueError(f"--at {item!r}: expected NAME=VALUE with NAME one of the grid dims {[d for d in ds.dims if d not in ('order', 'direction', 'speed')]}.")
+        ds = ds.isel({name: int(value[1:])}) if value.startswith("#") else ds.sel({name: float(value)}, method="nearest")
+    return ds
+
+
+def plot_orders(result, args, outdir: pathlib.Path, stem: str) -> list[pathlib.Path]:
+    """Write the order figures ``args`` asks for; returns the paths."""
+    if not wants_orders(args):
+        return []
+    ds = _point(result, args.at)
+    paths = []
+    for kind, orders, fn in (("bode", args.bode, plot_bode), ("polar", args.polar, plot_polar)):
+        for order in orders:
+            path = outdir / f"{stem}_{kind}_{order}_{args.rotor}.png"
+            fn(ds, order, args.rotor, path)
+            paths.append(path)
+    if args.order_map:
+        path = outdir / f"{stem}_order_map_{args.rotor}.png"
+        plot_order_map(ds, args.rotor, path)
+        paths.append(path)
+    return paths
