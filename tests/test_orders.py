@@ -145,3 +145,25 @@ def test_orders_travel_through_a_study_file_and_its_result_file(tmp_path):
     bad.write_text(study_file.read_text().replace("[[-1, 2], [2, 0]]", "[[-1.5, 2]]"))
     with pytest.raises(dj.InputError, match=r"\[solver\] orders"):
         dj.read_study(bad)
+
+
+def test_bode_polar_and_order_map_render_and_the_cli_draws_them(linear_sweep, tmp_path):
+    import matplotlib
+
+    from dualrotor_jax._cli.main import main
+
+    _, ds = linear_sweep
+    for fig in (dj.plot_bode(ds, "1xLP", "lp", tmp_path / "b.png"), dj.plot_polar(ds, "1xHP", "hp", tmp_path / "p.png"),
+                dj.plot_order_map(ds, "lp", tmp_path / "m.png", direction=None)):
+        assert isinstance(fig.canvas, matplotlib.backends.backend_agg.FigureCanvasAgg)
+    assert all((tmp_path / f).stat().st_size > 5000 for f in ("b.png", "p.png", "m.png"))
+    # the Bode phase is unwrapped from the first speed: the lag of the linear LP rotor
+    # rises through 90 degrees once across its critical speed, without a 360 jump
+    bode_phase = dj.plot_bode(ds, "1xLP", "lp").axes[1].lines[0].get_ydata()
+    assert np.all(np.diff(bode_phase) > 0) and bode_phase[0] < 90 < bode_phase[-1] < 180
+    with pytest.raises(ValueError, match="not tracked"):
+        dj.plot_bode(ds, "3xLP")
+    path = dj.save(ds, tmp_path / "lin.h5")
+    assert main(["plot", str(path), "--bode", "1xLP", "--polar", "1xLP", "--order-map", "-o", str(tmp_path / "figs")]) == 0
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["lin_bode_1xLP_lp.png", "lin_order_map_lp.png",
+                                                                     "lin_polar_1xLP_lp.png"]

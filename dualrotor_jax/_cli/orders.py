@@ -13,6 +13,7 @@ import pathlib
 import xarray as xr
 
 from .._plot.orders import plot_bode, plot_order_map, plot_polar
+from .._plot.sweep import figure_path
 
 __all__ = ["add_order_arguments", "plot_orders", "wants_orders"]
 
@@ -52,11 +53,11 @@ def plot_orders(result, args, outdir: pathlib.Path, stem: str) -> list[pathlib.P
     paths = []
     for kind, orders, fn in (("bode", args.bode, plot_bode), ("polar", args.polar, plot_polar)):
         for order in orders:
-            path = outdir / f"{stem}_{kind}_{order}_{args.rotor}.png"
+            path = figure_path(outdir, stem, "", f"{kind}_{order}_{args.rotor}")
             fn(ds, order, args.rotor, path)
             paths.append(path)
     if args.order_map:
-        path = outdir / f"{stem}_order_map_{args.rotor}.png"
+        path = figure_path(outdir, stem, "", f"order_map_{args.rotor}")
         plot_order_map(ds, args.rotor, path)
         paths.append(path)
     return paths

@@ -24,8 +24,8 @@ from .axes import StudyAxis
 __all__ = ["member_counts", "check_size", "estimate_memory", "RuntimeEstimate", "runtime_estimate"]
 
 #: Bytes of results per (member, thermal combination, speed, direction): about 40
-#: float64 variables.
-_BYTES_PER_POINT = 40 * 8
+#: float64 variables, and 12 more of order tracking (6 per order, 1xLP and 1xHP).
+_BYTES_PER_POINT = 52 * 8
 #: Bytes the plan holds per dynamic member before it runs (its parameter set and
 #: its grid point: about 50 small arrays).
 _BYTES_PER_MEMBER = 16_000
