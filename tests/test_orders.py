@@ -161,6 +161,8 @@ def test_bode_polar_and_order_map_render_and_the_cli_draws_them(linear_sweep, tm
     # rises through 90 degrees once across its critical speed, without a 360 jump
     bode_phase = dj.plot_bode(ds, "1xLP", "lp").axes[1].lines[0].get_ydata()
     assert np.all(np.diff(bode_phase) > 0) and bode_phase[0] < 90 < bode_phase[-1] < 180
+    lines = dj.sweep_figure(ds, "order_amplitude_lp").axes[0].lines  # one curve per order and direction
+    assert len(lines) == 2 * ds.sizes["order"] and "order 1xLP (up)" in [ln.get_label() for ln in lines]
     with pytest.raises(ValueError, match="not tracked"):
         dj.plot_bode(ds, "3xLP")
     path = dj.save(ds, tmp_path / "lin.h5")

@@ -31,6 +31,8 @@ def _label(da: xr.DataArray, name: str) -> tuple[str, float]:
 
 
 def _value_text(ds: xr.Dataset, dim: str, value) -> str:
+    if ds[dim].dtype.kind in "US":  # a label (the order of order tracking)
+        return f"{dim} {value}"
     shown, scale = display_unit(ds[dim].attrs.get("units"))
     text = f"{float(value) * scale:g}"
     return f"{dim} = {text} {shown}" if shown else f"{dim} = {text}"
