@@ -7,6 +7,7 @@ whole steady orbit (the analytic complex frequency response) and its 1xHP order 
 every other order vanish, although the HP unbalance acts (e2 > 0).
 """
 
+import jax
 import numpy as np
 import pytest
 
@@ -82,15 +83,16 @@ def _members():
     return [dj.default_params(delta0=d, e1=e) for d in (8e-6, 1e-5) for e in (3e-6, 5e-6, 8e-6, 1.2e-5)]
 
 
-@pytest.mark.parametrize("params", [dj.default_params(), _members()], ids=["one member (vmap)", "8 members (members last)"])
-def test_order_tracking_changes_no_other_output_bitwise(params):
+@pytest.mark.parametrize("members", [1, 8], ids=["one member (vmap)", "8 members (members last)"])
+def test_order_tracking_changes_no_other_output_bitwise(members):
     """The sweep's own outputs are bitwise those of the program without order
     tracking, and extra user orders change neither them nor the default orders."""
-    batch, _ = as_batch(params)
-    schedule = make_schedule(batch, SHORT, CHEAP)
-    bare = integrate_batch(batch, schedule, CHEAP, orders=())
-    tracked = integrate_batch(batch, schedule, CHEAP)
-    extra = integrate_batch(batch, schedule, CHEAP, orders=((1, 0), (0, 1), (-1, 2), (2, 0)))
+    with jax.enable_x64(True):  # as every public entry point runs
+        batch, _ = as_batch(dj.default_params() if members == 1 else _members())
+        schedule = make_schedule(batch, SHORT, CHEAP)
+        bare = integrate_batch(batch, schedule, CHEAP, orders=())
+        tracked = integrate_batch(batch, schedule, CHEAP)
+        extra = integrate_batch(batch, schedule, CHEAP, orders=((1, 0), (0, 1), (-1, 2), (2, 0)))
     assert "order_amplitude_lp" not in bare
     for name, value in bare.items():
         assert np.array_equal(tracked[name], value), name
