@@ -6,6 +6,7 @@
     dualrotor info OUT.h5
     dualrotor plot OUT.h5 [--var T_r --var F_b ...] [-o DIR]
     dualrotor plot OUT.h5 --map omega_up --x delta0 --y e1 --region B [-o DIR]
+    dualrotor plot OUT.h5 --bode 1xLP [--polar 1xLP] [--order-map] [--rotor lp|hp|force] [--at e1=4e-6] [-o DIR]
     dualrotor campbell [STUDY.toml] [--param NAME=VALUE ...] [--bearing open|static|VALUE] --plot DIR
     dualrotor export OUT.h5 --csv OUT.csv
     dualrotor point --speed 675 --branch up [--plot DIR] [-o OUT.h5]
@@ -47,6 +48,7 @@ from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
 from .errors import report_error
 from .maps import add_map_arguments, plot_maps
+from .orders import add_order_arguments, plot_orders, wants_orders
 from .export import add_parser as add_export_parser
 from .point import add_parser as add_point_parser
 from .point import parse_speeds
@@ -129,8 +131,10 @@ def _summary_lines(result, resolution: float | None = None) -> list[str]:
         lines.append(f"{head}dims: {dims}")
         s = ds.speed.values
         lines.append(f"{head}speeds: {s[0]:g} .. {s[-1]:g} rad/s ({s.size} speeds)")
+        if "order" in ds.coords:
+            lines.append(f"{head}orders tracked: {', '.join(str(o) for o in ds.order.values)}")
         for d in ds.dims:
-            if d not in ("direction", "speed", "member", "point", "state") and d in ds.coords:
+            if d not in ("direction", "speed", "member", "point", "order", "state") and d in ds.coords:
                 units = ds[d].attrs.get("units", "")
                 lines.append(f"{head}grid {d} [{units}]: {', '.join(f'{v:g}' for v in ds[d].values)}")
         if "status" in ds:
@@ -206,8 +210,8 @@ def _cmd_plot(args) -> int:
     result = load(args.file)
     outdir = pathlib.Path(args.output or ".")
     stem = figure_stem(result, pathlib.Path(args.file).stem)
-    sweeps = plot_result(result, args.var, outdir, stem=stem) if args.var or not args.map else []
-    for p in sweeps + plot_maps(result, args, outdir, stem):
+    sweeps = plot_result(result, args.var, outdir, stem=stem) if args.var or not (args.map or wants_orders(args)) else []
+    for p in sweeps + plot_maps(result, args, outdir, stem) + plot_orders(result, args, outdir, stem):
         print(f"plot {p}")
     return 0
 
@@ -249,6 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="variable to plot, by name or paper symbol (F_b, Q_l, n_b, ...); repeatable; "
                            "default (without --map): the study's [plot] vars, else F_b, LP amplitude and T_r")
     add_map_arguments(plot)
+    add_order_arguments(plot)
     plot.add_argument("-o", "--output", metavar="DIR", help="folder for the PNG files (default: .)")
     plot.set_defaults(func=_cmd_plot)
 

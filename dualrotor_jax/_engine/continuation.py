@@ -2,8 +2,9 @@
 
 At each LP speed the state and the continuous phases (docs/model.md section 1) carried
 from the previous speed are integrated over a settle window, then over a record
-window whose statistics (Eq. 3) are integrated alongside the state as augmented
-integral states (docs/model.md section 3: integrals, not trajectories). Run-up starts
+window whose statistics (Eq. 3) and order-tracking Fourier integrals (:mod:`.orders`)
+are integrated alongside the state as augmented integral states (docs/model.md
+section 3: integrals, not trajectories). Run-up starts
 from the gravity equilibrium at rest; run-down starts from the run-up's end state.
 
 Each window is one ``diffrax.diffeqsolve`` with the fixed-step :class:`RK4`. Time
@@ -32,7 +33,8 @@ import jax.numpy as jnp
 
 from .._params.groups import Params
 from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case
-from .rk4 import RK4
+from .orders import N_PER_ORDER, ORDER_OUTPUTS, order_results, order_tally
+from .rk4 import RK4, TallyRK4
 from .progress import speed_done
 from .status import Status
 
@@ -46,6 +48,7 @@ __all__ = [
     "phase_rates",
     "SPEED_OUTPUTS",
     "END_STATE",
+    "speed_outputs",
 ]
 
 #: Per-speed outputs of :func:`member_sweep`, in order.
@@ -100,16 +103,29 @@ def _record_field(tau, y, args):
     return dt * jnp.concatenate([dq, integrand])
 
 
+def _tally_field(tau, y, args):
+    """:func:`_record_field` for :class:`TallyRK4`, which integrates it on the state's
+    first part; diffrax's structure checks see the whole ``(state, tally)``."""
+    if isinstance(y, tuple):
+        return _record_field(tau, y[0], args), jnp.zeros_like(y[1])
+    return _record_field(tau, y, args)
+
+
+#: Rows of the record state whose rate is ``dt`` times x1, y1, x2, y2, Fx, Fy.
+_SIGNAL_ROWS = tuple(N_STATE + i for i in (4, 5, 8, 9, 0, 1))
+
 _N_INTEGRALS = 13
 
 
-def solve_window(field, y0, n_steps, dt, case, *, saveat=None):
+def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
     """One window: ``n_steps`` fixed RK4 steps of ``dt`` seconds of ``field`` (time in
     steps, ``tau = t / dt``) from ``y0``; the diffrax solution (default: the end
-    state only). Shared by the sweep and by the operating-point analysis."""
+    state only). Shared by the sweep and by the operating-point analysis.
+    ``solver``: :class:`RK4` by default (the record window's order tracking passes
+    a :class:`TallyRK4`)."""
     return diffrax.diffeqsolve(
         diffrax.ODETerm(field),
-        RK4(),
+        RK4() if solver is None else solver,
         t0=jnp.zeros_like(dt),
         t1=n_steps,
         dt0=jnp.ones_like(dt),
@@ -123,10 +139,21 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None):
     )
 
 
-def _window(field, y0, n_steps, dt, case):
-    sol = solve_window(field, y0, n_steps, dt, case)
+def _window(field, y0, n_steps, dt, case, solver=None):
+    sol = solve_window(field, y0, n_steps, dt, case, solver=solver)
     failed = sol.result != diffrax.RESULTS.successful
-    return sol.ys[-1], sol.stats["num_steps"], failed
+    return jax.tree.map(lambda ys: ys[-1], sol.ys), sol.stats["num_steps"], failed
+
+
+def _record_window(y, zeros, n_half, dt_record, case, orders):
+    """One half of the record window: ``(state and integrals, steps, failed)``; with
+    ``orders``, the order states (:mod:`.orders`) appended to the integrals."""
+    y_aug = jnp.concatenate([y, zeros[:_N_INTEGRALS]])
+    if not orders:
+        return _window(_record_field, y_aug, n_half, dt_record, case)
+    solver = TallyRK4(tally_rate=order_tally(orders, _SIGNAL_ROWS))
+    (y_aug, tally), steps, fail = _window(_tally_field, (y_aug, zeros[_N_INTEGRALS:]), n_half, dt_record, case, solver)
+    return jnp.concatenate([y_aug, tally]), steps, fail
 
 
 def settle_window(case, y, phase, n_settle, dt_settle):
@@ -158,7 +185,9 @@ def _window_statistics(integrals, duration):
     return amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b
 
 
-def _speed_step(params: Params, n_max: int, amplitude_bound: float):
+def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
+    n_integrals = _N_INTEGRALS + N_PER_ORDER * len(orders)
+
     def step(carry, sched):
         y, phase, status = carry
         omega1, n_settle, dt_settle, n_record, dt_record = sched
@@ -173,19 +202,19 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         # quasi-periodic or rattling one, whose window statistics scatter.
         n_half = 0.5 * n_record
         T_half = n_half * dt_record
-        zeros = jnp.zeros((_N_INTEGRALS,) + y.shape[1:], y.dtype)
+        zeros = jnp.zeros((n_integrals,) + y.shape[1:], y.dtype)
 
         def record_half(carry, _):  # a scan of two, so that one solve is compiled
             y, phase, integrals = carry
             case = speed_case(params, omega1, phase, n_max)
-            y_aug, steps, fail = _window(_record_field, jnp.concatenate([y, zeros]), n_half, dt_record, case)
+            y_aug, steps, fail = _record_window(y, zeros, n_half, dt_record, case, orders)
             y, part = y_aug[:N_STATE], y_aug[N_STATE:]
             phase = jnp.mod(phase + omegas * T_half, _TWO_PI)
-            return (y, phase, integrals + part), (steps, fail, _window_statistics(part, T_half)[2])
+            return (y, phase, integrals + part), (steps, fail, _window_statistics(part[:_N_INTEGRALS], T_half)[2])
 
         (y, phase, integrals), (steps, fails, halves) = jax.lax.scan(record_half, (y, phase, zeros), None, length=2)
         steps_r, fail_r = jnp.sum(steps), jnp.any(fails)
-        amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals, 2 * T_half)
+        amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals[:_N_INTEGRALS], 2 * T_half)
         variation = jnp.where(dynamic_load > 0, jnp.abs(halves[0] - halves[1]) / jnp.where(dynamic_load > 0, dynamic_load, 1.0), 0.0)
 
         finite = jnp.all(jnp.isfinite(y), axis=0) & jnp.isfinite(dynamic_load)
@@ -198,6 +227,9 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float):
         steps = jnp.broadcast_to(steps_s + steps_r, status.shape)
         end = jnp.concatenate([y, phase])  # what continuing the branch from here needs
         out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, speed_done(steps), end)
+        if orders:
+            means = tuple(integrals[i] / (2 * T_half) for i in (4, 5, 8, 9, 0, 1))  # x1, y1, x2, y2, Fx, Fy
+            out = out + order_results(integrals[_N_INTEGRALS:], means, 2 * T_half)
         return (y, phase, status), out
 
     return step
@@ -222,17 +254,23 @@ def start_state(params: Params, n_max: int):
     return y0, jnp.zeros((3,) + batch, y0.dtype), status0
 
 
-def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry):
+def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry, orders=()):
     """Continue ``carry = (state, phases, status)`` over the speeds of ``schedule``,
     in the schedule's order.
 
-    Returns ``(final_carry, outputs)``; outputs are :data:`SPEED_OUTPUTS` over the
-    speeds, in the schedule's order.
+    Returns ``(final_carry, outputs)``; outputs are :func:`speed_outputs` of
+    ``orders`` over the speeds, in the schedule's order.
     """
-    return jax.lax.scan(_speed_step(params, n_max, amplitude_bound), carry, schedule)
+    return jax.lax.scan(_speed_step(params, n_max, amplitude_bound, orders), carry, schedule)
 
 
-def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
+def speed_outputs(orders=()) -> tuple[str, ...]:
+    """Names of the per-speed outputs: :data:`SPEED_OUTPUTS`, then, where orders are
+    tracked, the order outputs (:data:`~.orders.ORDER_OUTPUTS`, each over the orders)."""
+    return SPEED_OUTPUTS + (ORDER_OUTPUTS if orders else ())
+
+
+def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, orders=()):
     """Run-up then run-down of one member or of a whole batch, as one ODE (pure).
 
     Parameters
@@ -246,18 +284,22 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
         Roller padding, at least the batch's largest ``Nb``.
     amplitude_bound : float (static)
         RMS amplitude (m) above which a member is marked failed.
+    orders : tuple of (p, q) (static)
+        Orders ``p omega1 + q omega2`` tracked in the record window (:mod:`.orders`);
+        none by default.
 
     Returns
     -------
     tuple of arrays of shape ``(2, n_speeds, *batch)``
-        :data:`SPEED_OUTPUTS`, direction ``0 = up``, ``1 = down``, both in
+        :func:`speed_outputs`, direction ``0 = up``, ``1 = down``, both in
         increasing speed order; members last. ``end_state`` has shape
-        ``(2, n_speeds, 19, *batch)`` (:data:`END_STATE`).
+        ``(2, n_speeds, 19, *batch)`` (:data:`END_STATE`), the order outputs
+        ``(2, n_speeds, orders, *batch)``.
     """
     carry = start_state(params, n_max)
     # run-up then run-down as one scan over the speeds there and back (one compiled
     # speed step instead of two), carrying the state through the top speed
     n = len(schedule[0])
     there_and_back = tuple(jnp.concatenate([jnp.asarray(a), jnp.asarray(a)[::-1]]) for a in schedule)
-    _, out = run_branch(params, there_and_back, n_max, amplitude_bound, carry)
+    _, out = run_branch(params, there_and_back, n_max, amplitude_bound, carry, orders)
     return tuple(jnp.stack([v[:n], v[n:][::-1]]) for v in out)
