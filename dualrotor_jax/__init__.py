@@ -16,6 +16,7 @@ from ._physics.bearing import bearing_force as bearing_force
 from ._physics.bearing import hertz_contact as hertz_contact
 from ._physics.bearing import roller_geometry as roller_geometry
 from ._engine.config import SweepConfig as SweepConfig
+from ._engine.cache import enable_compilation_cache as enable_compilation_cache
 from ._params.groups import BearingParams as BearingParams
 from ._params.groups import OperatingParams as OperatingParams
 from ._params.groups import Params as Params

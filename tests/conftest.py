@@ -3,10 +3,17 @@ per test session and shared by every module that needs real dynamics."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
 import dualrotor_jax as dj
+
+# The command line turns the persistent compilation cache on by default; the suite
+# (in-process CLI calls and the subprocesses it starts) leaves the user's cache alone.
+# tests/test_compile_cache.py runs it on purpose, in a temporary directory.
+os.environ["DUALROTOR_NO_CACHE"] = "1"
 
 #: A coarse but converged-enough setting for the suite: 20 rad/s speed steps, the
 #: default step rule and windows.

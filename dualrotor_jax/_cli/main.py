@@ -33,6 +33,7 @@ import xarray as xr
 
 from .._analysis.jump_report import format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
+from .._engine.cache import cache_opted_out, compilation_cache
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
@@ -206,7 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="resume or start: complete an interrupted run from its checkpoint OUT.h5.partial, or start if there is none")
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default 1; e.g. the number of cores)")
+    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default: every core it may use)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on an existing Dask cluster (tcp://host:port)")
@@ -235,6 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="log what runs and how long it takes (-vv: per chunk)")
         command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                              help="show the full traceback of a refusal")
+        command.add_argument("--no-cache", action="store_true",
+                             help="do not use the persistent compilation cache (~/.cache/dualrotor-jax; "
+                                  "also DUALROTOR_NO_CACHE=1)")
     return parser
 
 
@@ -261,8 +265,10 @@ def _logging_for(args):
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    # warm starts: compiled programs are kept in a per-user cache (_engine/cache.py)
+    cache = contextlib.nullcontext() if args.no_cache or cache_opted_out() else compilation_cache()
     try:
-        with _logging_for(args):
+        with _logging_for(args), cache:
             return int(args.func(args) or 0)
     except KeyboardInterrupt:
         _say("interrupted.")

@@ -3,12 +3,25 @@
 A batch is integrated by :func:`~dualrotor_jax._engine.continuation.member_sweep`
 under one ``jit`` (as one members-last ODE, or vmapped below
 :data:`MEMBERS_LAST_FROM` members), compiled once per shape (number of members,
-number of speeds, roller padding) and split into shards over threads.
+number of speeds, roller padding) and split into shards over threads, by default
+one per core the process may run on.
+
+Two programs per shape, so that threads cannot hang. The run-up's start (the gravity
+equilibrium, :func:`~dualrotor_jax._engine.continuation.start_state`) is a Newton
+iteration whose batched linear solves are LAPACK custom calls; jaxlib runs a batch
+of them over XLA's intra-op thread pool and *blocks a pool thread* waiting for the
+pieces (``ParallelBatchMap``). Two such executions at once (two 512-member shards
+on 2 cores) held both pool threads waiting on work queued behind each other: a
+deadlock (gdb backtrace, jaxlib 0.10.2). So the start is its own compiled program,
+run one at a time (:data:`_START_LOCK`) before the shards start, and the sweep
+program, which receives the start as input, holds no custom call: its concurrent
+executions never block a pool thread.
 """
 
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import jax
@@ -19,9 +32,9 @@ from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
 from . import progress
-from .continuation import SPEED_OUTPUTS, member_sweep
+from .continuation import SPEED_OUTPUTS, member_sweep, start_state
 
-__all__ = ["integrate_batch", "default_threads", "MEMBERS_LAST_FROM"]
+__all__ = ["integrate_batch", "default_threads", "available_cores", "MEMBERS_LAST_FROM"]
 
 #: Number of times the batched sweep has been traced (one per compiled study shape).
 TRACE_COUNT = 0
@@ -31,17 +44,31 @@ TRACE_COUNT = 0
 EXECUTION_COUNT = 0
 
 
-def _integrate_program(params: Params, schedule, n_max: int, amplitude_bound: float, layout: str,
+def _integrate_program(params: Params, schedule, carry, n_max: int, amplitude_bound: float, layout: str,
                        reports: bool = False):
     # ``reports`` is static: a program with progress callbacks is traced and cached
-    # apart from the one without (which stays exactly the program it always was)
+    # apart from the one without (which stays exactly the program it always was).
+    # ``carry``: the run-up's start, members last (from :func:`_start_program`).
     global TRACE_COUNT
     TRACE_COUNT += 1
     with progress.tracing_reports(reports):
         if layout == "vmap":  # members first: one member's ODE, vmapped
-            return jax.vmap(lambda p: member_sweep(p, schedule, n_max, amplitude_bound))(params)
-        out = member_sweep(params, schedule, n_max, amplitude_bound)  # (2, speeds, members)
+            y0, phase0, status0 = carry
+            return jax.vmap(lambda p, c: member_sweep(p, schedule, n_max, amplitude_bound, carry=c))(
+                params, (y0.T, phase0.T, status0)
+            )
+        out = member_sweep(params, schedule, n_max, amplitude_bound, carry=carry)  # (2, speeds, members)
         return tuple(jnp.moveaxis(v, -1, 0) for v in out)
+
+
+def _start_program(params: Params, n_max: int):
+    return start_state(params, n_max)
+
+
+#: Start-state executions (LAPACK custom calls) run one at a time, in every thread
+#: of the process: at most one of them then blocks an intra-op pool thread, and the
+#: sweep programs running meanwhile never block one, so the pool always progresses.
+_START_LOCK = threading.Lock()
 
 
 #: Batches with fewer members than this are integrated as a ``vmap`` of one member's
@@ -68,24 +95,22 @@ MIN_MEMBERS_PER_THREAD = 16
 #: in one piece: 1.2e6 member-steps/s against 1.8e6 at 512, one core).
 MAX_MEMBERS_PER_SHARD = 512
 
-#: Largest shard when shards run concurrently (see :func:`default_threads`).
-THREADED_SHARD = 256
+def available_cores() -> int:
+    """CPU cores this process may run on (its affinity mask, e.g. under ``taskset``
+    or a batch scheduler), else the machine's count."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - no affinity on macOS and Windows
+        return max(1, os.cpu_count() or 1)
 
 
 def default_threads() -> int:
     """Threads :func:`integrate_batch` splits a batch over when the caller does not say:
-    ``$DUALROTOR_THREADS``, else 1.
-
-    One by default: threads are opt-in because of an XLA:CPU hang measured on this
-    XLA version (jaxlib 0.10.2): two concurrent executions of 512-member shards on 2
-    cores deadlocked (likely: fusions that large are split over XLA's intra-op
-    thread pool, which the waiting executions hold); shards of at most
-    :data:`THREADED_SHARD` members ran without it in every measurement
-    (``benchmarks/README.md``).
-    """
+    ``$DUALROTOR_THREADS``, else :func:`available_cores` (every core the process is
+    given; see the module docstring for why concurrent shards cannot hang)."""
     env = os.environ.get("DUALROTOR_THREADS")
     if not env:
-        return 1
+        return available_cores()
     try:
         n = int(env)
     except ValueError:
@@ -95,32 +120,34 @@ def default_threads() -> int:
     return n
 
 
-def _compiled_sweep(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str):
-    """The compiled batched sweep for a shard's shape, compiled once per shape
-    (and backend) and shared by the threads; with per-speed progress callbacks
-    where a reporter is installed (:mod:`.progress`), a program of its own."""
+def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str):
+    """``(start, sweep)``: the compiled start-state and batched-sweep programs for a
+    shard's shape, compiled once per shape (and backend) and shared by the threads;
+    the sweep with per-speed progress callbacks where a reporter is installed
+    (:mod:`.progress`), a program of its own."""
     backend = jax.default_backend()
     reports = progress.reports_wanted()
-    key = (
+    shape = (
         jax.tree.structure(shard),
         tuple((np.shape(x), np.asarray(x).dtype.str) for x in jax.tree.leaves(shard)),
-        tuple(np.shape(x) for x in sched),
         n_max,
-        amplitude_bound,
         backend,
-        layout,
-        reports,
     )
-    compiled = _COMPILED.get(key)
-    if compiled is None:
+    key = shape + (tuple(np.shape(x) for x in sched), amplitude_bound, layout, reports)
+    start, sweep = _COMPILED.get(shape), _COMPILED.get(key)
+    if start is None or sweep is None:
         options = CPU_COMPILER_OPTIONS if backend == "cpu" else None
-        fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout", "reports"),
-                     compiler_options=options)
+        start_fn = jax.jit(_start_program, static_argnames=("n_max",), compiler_options=options)
+        sweep_fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout", "reports"),
+                           compiler_options=options)
         with progress.compiling():
-            lowered = fn.lower(shard, sched, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout, reports=reports)
-            compiled = lowered.compile()
-        _COMPILED[key] = compiled
-    return compiled
+            if start is None:
+                start = _COMPILED[shape] = start_fn.lower(shard, n_max=n_max).compile()
+            carry = jax.eval_shape(lambda p: _start_program(p, n_max), shard)
+            sweep = _COMPILED[key] = sweep_fn.lower(
+                shard, sched, carry, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout, reports=reports
+            ).compile()
+    return start, sweep
 
 
 def _shards(batch: Params, n: int) -> list[Params]:
@@ -150,10 +177,10 @@ def integrate_batch(
     all its chunks, so that every chunk integrates with the same steps); ``n_max``
     (default: the batch's largest Nb) is the roller padding.
 
-    ``threads`` (default :func:`default_threads`, i.e. 1): a members-last batch is
-    split into equal shards (at least ``min_members_per_thread`` members each, at most
-    :data:`MAX_MEMBERS_PER_SHARD`, or :data:`THREADED_SHARD` with more than one
-    thread), integrated concurrently by that many threads with one compiled program.
+    ``threads`` (default :func:`default_threads`: every core of the process): a
+    members-last batch is split into equal shards (at least ``min_members_per_thread``
+    members each, at most :data:`MAX_MEMBERS_PER_SHARD`), integrated concurrently by
+    that many threads with one compiled program.
     Members are independent, so the split changes no result (bitwise; tested).
 
     ``layout`` (``"vmap"`` or ``"members-last"``; default: ``"vmap"`` below
@@ -180,29 +207,35 @@ def integrate_batch(
         layout = "vmap" if size < MEMBERS_LAST_FROM else "members-last"
     if layout not in ("vmap", "members-last"):
         raise ValueError(f"layout: {layout!r} is not 'vmap' or 'members-last'.")
-    largest = MAX_MEMBERS_PER_SHARD if threads == 1 else min(MAX_MEMBERS_PER_SHARD, THREADED_SHARD)
-    n = 1 if layout == "vmap" else max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // largest))
+    n = 1 if layout == "vmap" else max(
+        1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD)
+    )
     shards = _shards(batch, n)
-    compiled = _compiled_sweep(shards[0], sched, n_max, float(config.amplitude_bound), layout)
+    start, sweep = _compiled_programs(shards[0], sched, n_max, float(config.amplitude_bound), layout)
     with progress.chunk_weight(size if layout == "vmap" else len(shards)):
-        outs = _execute(compiled, shards, sched, threads)
+        outs = _execute(start, sweep, shards, sched, threads)
     return {
         name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
         for k, name in enumerate(SPEED_OUTPUTS)
     }
 
 
-def _execute(compiled, shards, sched, threads: int) -> list:
-    """Run the compiled sweep on every shard: one after another, or concurrently
-    from ``threads`` threads."""
+def _execute(start, sweep, shards, sched, threads: int) -> list:
+    """Run the compiled sweep on every shard: the start states first, one at a time
+    (:data:`_START_LOCK`), then the sweeps one after another, or concurrently from
+    ``threads`` threads."""
+    carries = []
+    with _START_LOCK:
+        for shard in shards:
+            carries.append(jax.block_until_ready(start(shard)))
     if len(shards) == 1 or threads == 1:
-        return [jax.block_until_ready(compiled(shard, sched)) for shard in shards]
+        return [jax.block_until_ready(sweep(shard, sched, carry)) for shard, carry in zip(shards, carries)]
     else:  # the executions run concurrently: XLA releases the GIL
         x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
 
-        def run(shard):
+        def run(shard, carry):
             with jax.enable_x64(x64):
-                return jax.block_until_ready(compiled(shard, sched))
+                return jax.block_until_ready(sweep(shard, sched, carry))
 
         with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
-            return list(pool.map(run, shards))
+            return list(pool.map(run, shards, carries))

@@ -35,6 +35,7 @@ from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vect
 from .rk4 import RK4
 from .progress import speed_done
 from .status import Status
+from .steps import UnitSteps
 
 __all__ = [
     "member_sweep",
@@ -99,11 +100,11 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None):
         RK4(),
         t0=jnp.zeros_like(dt),
         t1=n_steps,
-        dt0=jnp.ones_like(dt),
+        dt0=None,  # steps of 1 (UnitSteps): no traced dt0, whose check is a host callback
         y0=y0,
         args=(case, dt),
         saveat=diffrax.SaveAt(t1=True) if saveat is None else saveat,
-        stepsize_controller=diffrax.ConstantStepSize(),
+        stepsize_controller=UnitSteps(),
         adjoint=diffrax.ForwardMode(),
         max_steps=None,
         throw=False,
@@ -218,7 +219,7 @@ def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, car
     return jax.lax.scan(_speed_step(params, n_max, amplitude_bound), carry, schedule)
 
 
-def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
+def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, carry=None):
     """Run-up then run-down of one member or of a whole batch, as one ODE (pure).
 
     Parameters
@@ -232,6 +233,9 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
         Roller padding, at least the batch's largest ``Nb``.
     amplitude_bound : float (static)
         RMS amplitude (m) above which a member is marked failed.
+    carry : tuple, optional
+        The run-up's start, :func:`start_state` (default: computed here). The batched
+        sweep computes it in a program of its own (``_engine/batched.py``).
 
     Returns
     -------
@@ -239,7 +243,7 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float):
         :data:`SPEED_OUTPUTS`, direction ``0 = up``, ``1 = down``, both in
         increasing speed order; members last.
     """
-    carry = start_state(params, n_max)
+    carry = start_state(params, n_max) if carry is None else carry
     # run-up then run-down as one scan over the speeds there and back (one compiled
     # speed step instead of two), carrying the state through the top speed
     n = len(schedule[0])

@@ -14,6 +14,10 @@ stands for: a batch split into ``n`` shards, or vmapped over ``n`` members (the
 callback then runs once per member), reports every speed ``n`` times. Compilation is reported as its own phase
 (:func:`compiling`), so that an ETA can be taken from integration alone.
 
+With a persistent compilation cache in use (:mod:`.cache`) no program with callbacks
+is built (JAX would not cache it): the bars then advance per chunk, as for chunks run
+on Dask workers.
+
 Callbacks may arrive from several threads (shards integrated concurrently); the
 reporter is called under a lock. No reporter installed: the callback does nothing.
 """
@@ -79,8 +83,11 @@ def speed_done(token):
 
 
 def reports_wanted() -> bool:
-    """Whether a reporter is installed (so a program with callbacks should run)."""
-    return _REPORTER is not None
+    """Whether a reporter is installed (so a program with callbacks should run) and
+    no persistent compilation cache is in use: JAX never writes a program with host
+    callbacks to it, so with the cache on (``enable_compilation_cache``, the command
+    line's default) the cacheable program runs and the bars advance per chunk."""
+    return _REPORTER is not None and not jax.config.jax_compilation_cache_dir
 
 
 @contextlib.contextmanager
