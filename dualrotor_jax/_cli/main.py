@@ -262,13 +262,17 @@ def _logging_for(args):
         logger.setLevel(before)
 
 
+def _cache_for(args):
+    """Warm starts: the compiled programs kept in a per-user cache (``_engine/cache.py``)
+    while the command runs, unless ``--no-cache`` or ``DUALROTOR_NO_CACHE=1``."""
+    return contextlib.nullcontext() if args.no_cache or cache_opted_out() else compilation_cache()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    # warm starts: compiled programs are kept in a per-user cache (_engine/cache.py)
-    cache = contextlib.nullcontext() if args.no_cache or cache_opted_out() else compilation_cache()
     try:
-        with _logging_for(args), cache:
+        with _logging_for(args), _cache_for(args):
             return int(args.func(args) or 0)
     except KeyboardInterrupt:
         _say("interrupted.")
