@@ -41,6 +41,9 @@ SPEEDS = (400.0, 700.0, 1000.0)
 #: Short windows: the package's step rule with a 5 ms settle and one record
 #: revolution (~700 steps per speed); the rate per member-step does not depend on it.
 CONFIG = dict(settle_time=0.005, record_revolutions=1)
+#: Batch 1 with ``bench_sweep.py``'s windows (20 ms settle, 4 revolutions; the same
+#: compiled program), so that its call (~50 ms) measures the step, not the overhead.
+CONFIG_BATCH_1 = dict(settle_time=0.02, record_revolutions=4)
 NUMBA_MEMBERS = 32
 TWO_CORE_BATCH = 1024
 
@@ -70,7 +73,8 @@ def _setup(cache, cores):
     import dualrotor_jax as dj
 
     dj.enable_compilation_cache(cache)
-    return np, _common, dj, dj.SweepConfig(**CONFIG), np.asarray(SPEEDS)
+    configs = {b: dj.SweepConfig(**(CONFIG_BATCH_1 if b == 1 else CONFIG)) for b in BATCHES}
+    return np, _common, dj, configs, np.asarray(SPEEDS)
 
 
 def _engine_rate(dj, batch, speeds, config, **kw):
@@ -84,19 +88,19 @@ def _engine_rate(dj, batch, speeds, config, **kw):
 # -- phases (subprocesses) ------------------------------------------------------------
 def phase_compile(args):
     """Compile (and run once) the given kinds into the cache; cold compile seconds."""
-    np, _common, dj, config, speeds = _setup(args.cache, {args.core})
+    np, _common, dj, configs, speeds = _setup(args.cache, {args.core})
     out = {}
     kinds = args.kinds.split(",")
     grabbed = _engine_compile_log()
     for b in BATCHES:
         if f"engine_{b}" in kinds:
-            dj.sweep(_common.make_batch(b), speeds, config=config, thermal=False)
+            dj.sweep(_common.make_batch(b), speeds, config=configs[b], thermal=False)
             out[f"engine_{b}"] = grabbed[-1]
     if "plain" in kinds:
         import plain_jax
 
         for b in BATCHES:
-            out[f"plain_jax_{b}"] = plain_jax.compiled(_common.make_batch(b), speeds, config)[2]
+            out[f"plain_jax_{b}"] = plain_jax.compiled(_common.make_batch(b), speeds, configs[b])[2]
     if "numba" in kinds:
         import numba_rk4
 
@@ -106,7 +110,7 @@ def phase_compile(args):
 
 def phase_measure(args):
     """One core: engine, floor and numba round-robin; best rate of each."""
-    np, _common, dj, config, speeds = _setup(args.cache, {args.core})
+    np, _common, dj, configs, speeds = _setup(args.cache, {args.core})
     import jax
     import numba_rk4
     import plain_jax
@@ -115,33 +119,34 @@ def phase_measure(args):
     batches = {b: _common.make_batch(b) for b in BATCHES}
     warm = {}
     for b, batch in batches.items():  # the first call loads the programs from the cache
-        dj.sweep(batch, speeds, config=config, thermal=False)
+        dj.sweep(batch, speeds, config=configs[b], thermal=False)
         warm[f"engine_{b}"] = grabbed[-1]
     plain = {}
     for b, batch in batches.items():
-        exe, fargs, warm[f"plain_jax_{b}"] = plain_jax.compiled(batch, speeds, config)
-        plain[b] = (exe, fargs, _common.member_steps(b, _common.schedule(batch, speeds, config)))
+        exe, fargs, warm[f"plain_jax_{b}"] = plain_jax.compiled(batch, speeds, configs[b])
+        plain[b] = (exe, fargs, _common.member_steps(b, _common.schedule(batch, speeds, configs[b])))
     warm["numba"] = numba_rk4.warmup()
     nb_batch = _common.make_batch(NUMBA_MEMBERS)
     nb_y0 = _common.start_states(nb_batch)
-    nb_steps = _common.member_steps(NUMBA_MEMBERS, _common.schedule(nb_batch, speeds, config))
+    nb_steps = _common.member_steps(NUMBA_MEMBERS, _common.schedule(nb_batch, speeds, configs[64]))
     rates = {f"{k}_{b}": [] for k in ("engine", "plain_jax") for b in BATCHES}
     rates["numba"] = []
     for _ in range(args.reps):
         for b, batch in batches.items():
-            rates[f"engine_{b}"].append(_engine_rate(dj, batch, speeds, config)[0])
+            rates[f"engine_{b}"].append(_engine_rate(dj, batch, speeds, configs[b])[0])
             exe, fargs, steps = plain[b]
             with jax.enable_x64(True):
                 t = time.perf_counter()
                 jax.block_until_ready(exe(*fargs))
                 rates[f"plain_jax_{b}"].append(steps / (time.perf_counter() - t))
-        rates["numba"].append(nb_steps / numba_rk4.run(nb_batch, speeds, config, nb_y0)[1])
+        rates["numba"].append(nb_steps / numba_rk4.run(nb_batch, speeds, configs[64], nb_y0)[1])
     return {"warm_compile_s": warm, "rates": rates}
 
 
 def phase_two_cores(args):
     """Every core of the process: batch 1024, default threads against one thread."""
-    np, _common, dj, config, speeds = _setup(args.cache, None)
+    np, _common, dj, configs, speeds = _setup(args.cache, None)
+    config = configs[512]
     from dualrotor_jax._engine.batched import default_threads
 
     batch = _common.make_batch(TWO_CORE_BATCH)
@@ -233,7 +238,7 @@ def main(argv=None) -> int:
         floors = {k: v for k, v in json.load(f).items() if not k.startswith("_")}
     failed = [f"{k} = {ratios[k]:.2f} < {v}" for k, v in floors.items() if k in ratios and ratios[k] < v]
     total = time.perf_counter() - t0
-    res = {"machine": info, "loadavg_1min_end": os.getloadavg()[0], "speeds": SPEEDS, "config": CONFIG,
+    res = {"machine": info, "loadavg_1min_end": os.getloadavg()[0], "speeds": SPEEDS, "config": CONFIG, "config_batch_1": CONFIG_BATCH_1,
            "batches": BATCHES, "numba_members": NUMBA_MEMBERS, "reps": args.reps, "ratios": ratios, "best_rates": best,
            "rates": measure["rates"], "two_cores": two, "compile_cold_s": cold, "compile_filling_cache_s": filled,
            "compile_warm_s": measure["warm_compile_s"], "cache": cache,

@@ -201,8 +201,9 @@ def run_study(
         Dask scheduler address, or a number of local worker processes. Results are
         bitwise those of a single-process run with the same ``chunk_size``.
     threads : int, optional
-        In this process: threads each chunk is split over (default 1, or
-        ``$DUALROTOR_THREADS``); results do not depend on it. Dask workers run one.
+        In this process: threads each chunk is split over (default
+        ``$DUALROTOR_THREADS``, else every core the process may use); results do not
+        depend on it. Dask workers run one.
     report : callable, optional
         Receives one line for each decision about the output (started, resumed with
         k of n chunks, already complete, damaged chunks recomputed, a stale lock

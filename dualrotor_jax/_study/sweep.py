@@ -42,8 +42,8 @@ def sweep(
         Also evaluate the friction heat and the bearing temperatures (Eqs. 4-15).
     threads : int, optional
         CPU threads a batch of 32 or more members is split over (default:
-        ``$DUALROTOR_THREADS``, else 1; 2 on a 2-core CPU measured 1.75x). Results do
-        not depend on it.
+        ``$DUALROTOR_THREADS``, else every core the process may use; 2 on a 2-core CPU
+        measured 1.75x one). Results do not depend on it.
     progress : bool
         Progress bars on stderr: the compile, then every speed of the run-up and
         run-down with an ETA from the integration alone (default off).
