@@ -146,7 +146,7 @@ def spawn(kind, *, batch, speeds, config, cores, reps=1, nb=None, rtol=1e-5, tim
         cmd += ["--cores", cores]
     if nb is not None:
         cmd += ["--nb", str(nb)]
-    # the engine's threads are opt-in: one per pinned core
+    # the engine's threads: one per pinned core (also its default, from the affinity)
     env = dict(os.environ, DUALROTOR_THREADS=str(len(cores.split(",")) if cores else os.cpu_count()))
     t = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)

@@ -15,6 +15,11 @@ run-up / run-down) into ``defaults.h5``. Every input problem is reported as one
 ``dualrotor: error: ...`` line with exit status 2, before anything is compiled
 (``--debug`` adds the traceback); an internal error keeps its traceback and says how
 to report it (exit status 70). See :mod:`~dualrotor_jax._cli.errors`.
+
+Every command keeps compiled programs in the per-user compilation cache
+(:mod:`~dualrotor_jax._engine.cache`), so that a second run of the same study shape
+starts warm; ``--no-cache`` or ``DUALROTOR_NO_CACHE=1`` turns it off. (Dask workers
+compile in their own processes, without it.)
 """
 
 from __future__ import annotations
