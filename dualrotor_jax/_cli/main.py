@@ -16,6 +16,11 @@ run-up / run-down) into ``defaults.h5``. Every input problem is reported as one
 ``dualrotor: error: ...`` line with exit status 2, before anything is compiled
 (``--debug`` adds the traceback); an internal error keeps its traceback and says how
 to report it (exit status 70). See :mod:`~dualrotor_jax._cli.errors`.
+
+Every command keeps compiled programs in the per-user compilation cache
+(:mod:`~dualrotor_jax._engine.cache`), so that a second run of the same study shape
+starts warm; ``--no-cache`` or ``DUALROTOR_NO_CACHE=1`` turns it off. (Dask workers
+compile in their own processes, without it.)
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ import xarray as xr
 from .._analysis.jump_report import format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
+from .._engine.cache import cache_opted_out, compilation_cache
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
@@ -236,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s (e.g. 1, or '1 rad/s'; "
                      "dualrotor_jax.refine_jumps); overrides the study's [jumps] resolution")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default 1; e.g. the number of cores)")
+    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 32+ members is split over in this process (default: every core it may use)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on an existing Dask cluster (tcp://host:port)")
@@ -267,6 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="log what runs and how long it takes (-vv: per chunk)")
         command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                              help="show the full traceback of a refusal")
+        command.add_argument("--no-cache", action="store_true",
+                             help="do not use the persistent compilation cache (~/.cache/dualrotor-jax; "
+                                  "also DUALROTOR_NO_CACHE=1)")
     return parser
 
 
@@ -290,11 +299,17 @@ def _logging_for(args):
         logger.setLevel(before)
 
 
+def _cache_for(args):
+    """Warm starts: the compiled programs kept in a per-user cache (``_engine/cache.py``)
+    while the command runs, unless ``--no-cache`` or ``DUALROTOR_NO_CACHE=1``."""
+    return contextlib.nullcontext() if args.no_cache or cache_opted_out() else compilation_cache()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        with _logging_for(args):
+        with _logging_for(args), _cache_for(args):
             return int(args.func(args) or 0)
     except KeyboardInterrupt:
         _say("interrupted.")

@@ -37,6 +37,7 @@ from .orders import N_PER_ORDER, ORDER_OUTPUTS, order_results, order_tally
 from .rk4 import RK4, TallyRK4
 from .progress import speed_done
 from .status import Status
+from .steps import UnitSteps
 
 __all__ = [
     "member_sweep",
@@ -128,11 +129,11 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
         RK4() if solver is None else solver,
         t0=jnp.zeros_like(dt),
         t1=n_steps,
-        dt0=jnp.ones_like(dt),
+        dt0=None,  # steps of 1 (UnitSteps): no traced dt0, whose check is a host callback
         y0=y0,
         args=(case, dt),
         saveat=diffrax.SaveAt(t1=True) if saveat is None else saveat,
-        stepsize_controller=diffrax.ConstantStepSize(),
+        stepsize_controller=UnitSteps(),
         adjoint=diffrax.ForwardMode(),
         max_steps=None,
         throw=False,
@@ -270,7 +271,7 @@ def speed_outputs(orders=()) -> tuple[str, ...]:
     return SPEED_OUTPUTS + (ORDER_OUTPUTS if orders else ())
 
 
-def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, orders=()):
+def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, orders=(), carry=None):
     """Run-up then run-down of one member or of a whole batch, as one ODE (pure).
 
     Parameters
@@ -287,6 +288,9 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, o
     orders : tuple of (p, q) (static)
         Orders ``p omega1 + q omega2`` tracked in the record window (:mod:`.orders`);
         none by default.
+    carry : tuple, optional
+        The run-up's start, :func:`start_state` (default: computed here). The batched
+        sweep computes it in a program of its own (``_engine/batched.py``).
 
     Returns
     -------
@@ -296,7 +300,7 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, o
         ``(2, n_speeds, 19, *batch)`` (:data:`END_STATE`), the order outputs
         ``(2, n_speeds, orders, *batch)``.
     """
-    carry = start_state(params, n_max)
+    carry = start_state(params, n_max) if carry is None else carry
     # run-up then run-down as one scan over the speeds there and back (one compiled
     # speed step instead of two), carrying the state through the top speed
     n = len(schedule[0])
