@@ -42,6 +42,7 @@ def test_cluster_equals_local_bitwise(client, local, tmp_path):
     _same(dj.load(tmp_path / "c.h5"), local)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_costs_only_its_chunk(client, tmp_path):
     """A worker busy with a chunk is SIGKILLed once the first chunk has landed in the
     checkpoint; Dask reschedules its chunk and the study completes, identical."""

@@ -83,7 +83,8 @@ def _members():
     return [dj.default_params(delta0=d, e1=e) for d in (8e-6, 1e-5) for e in (3e-6, 5e-6, 8e-6, 1.2e-5)]
 
 
-@pytest.mark.parametrize("members", [1, 8], ids=["one member (vmap)", "8 members (members last)"])
+@pytest.mark.parametrize("members", [1, pytest.param(8, marks=pytest.mark.slow)],
+                         ids=["one member (vmap)", "8 members (members last)"])
 def test_order_tracking_changes_no_other_output_bitwise(members):
     """The sweep's own outputs are bitwise those of the program without order
     tracking, and extra user orders change neither them nor the default orders."""
@@ -105,7 +106,10 @@ def test_order_tracking_changes_no_other_output_bitwise(members):
 
 def test_orders_store_no_trajectory():
     ds = dj.sweep(_members()[:2], SHORT, config=dj.SweepConfig(settle_time=0.05, record_revolutions=4, orders=USER), thermal=False)
-    assert set(ds.dims) == {"member", "direction", "speed", "order"}
+    # no time dim: the only extra dims are the orders and the 19 components of the
+    # stored end state (one state per speed, what a branch continues from)
+    assert set(ds.dims) == {"member", "direction", "speed", "order", "state"}
+    assert ds.sizes["state"] == 19
     assert ds.sizes["order"] == 3
     for name in ("order_amplitude_lp", "order_phase_lp", "order_amplitude_hp", "order_phase_hp",
                  "order_amplitude_force", "order_phase_force"):

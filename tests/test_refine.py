@@ -145,6 +145,7 @@ def test_cli_refines_the_jumps_of_a_run_and_of_a_file(tmp_path, capsys):
     assert main(["info", str(out), "--refine-jumps", "5"]) == 0  # a bare number is rad/s
 
 
+@pytest.mark.slow
 def test_a_one_at_a_time_study_is_refined_in_one_batch():
     """Every group of a DataTree is refined (one batch for all), each within one fine
     step of the group refined alone."""

@@ -93,6 +93,7 @@ def _kill_when(proc, path, completed, timeout=300):
     return True
 
 
+@pytest.mark.slow
 def test_kill_and_resume_gives_the_uninterrupted_result(tmp_path):
     study = tmp_path / "resumable.toml"
     study.write_text(STUDY)
