@@ -162,3 +162,17 @@ def test_a_one_at_a_time_study_is_refined_in_one_batch():
         a, b = alone[name].values, both[name].values
         assert np.array_equal(np.isnan(a), np.isnan(b))
         assert np.all(np.abs(a - b)[~np.isnan(a)] <= 2.0)
+
+
+@pytest.mark.slow
+def test_a_zip_study_and_a_batch_are_refined_point_by_point():
+    """Grid dims of every kind (zip points, batch members) keep their labels; a zip
+    study repeats the steps along its points."""
+    cfg = dj.SweepConfig(settle_time=0.1, record_revolutions=6)
+    speeds = np.arange(650.0, 711.0, 10.0)
+    z = dj.run_study({"e1": ["3 um", "4 um"], "delta0": ["10 um", "8 um"]}, speeds, mode="zip", config=cfg)
+    refined = dj.refine_jumps(z, 2.0, jump_speed="last")
+    assert refined.omega_up.dims == ("point", "region")
+    assert list(refined.e1.values) == list(z.e1.values)
+    b = dj.sweep([dj.default_params(), dj.default_params(Nb=20)], speeds, config=cfg, thermal=False)
+    assert dj.refine_jumps(b, 2.0).omega_up.dims == ("member", "region")

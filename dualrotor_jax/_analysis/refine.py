@@ -135,7 +135,12 @@ def _check_windows(ds: xr.Dataset, batch, config: SweepConfig, speeds: np.ndarra
         config, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
     )
     order = np.argsort(np.asarray(ds["speed"]))
-    recorded = (np.asarray(ds["dt_settle"])[order], np.asarray(ds["dt_record"])[order])
+
+    def along_speed(name):  # a zip study repeats the steps along its points
+        da = ds[name].transpose(..., "speed")
+        return np.asarray(da).reshape(-1, da.sizes["speed"])[0][order]
+
+    recorded = (along_speed("dt_settle"), along_speed("dt_record"))
     if not (np.allclose(dt_settle, recorded[0], rtol=1e-12) and np.allclose(dt_record, recorded[1], rtol=1e-12)):
         warnings.warn("refine_jumps: the recorded steps differ from the step rule over this result's grid "
                       "(a selection of a larger study?); the fine windows follow the rule over this grid.",
