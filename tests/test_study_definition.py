@@ -93,3 +93,13 @@ def test_one_at_a_time_record(tmp_path):
     child = json.loads(tree["e2"].attrs["study"])
     assert child["grid"] == {"e2": [2e-6, 4e-6]} and child["params"] == {"delta0": 8e-6}
     assert dj.StudyDefinition.from_record(root).digest() == tree.attrs["study_digest"]
+
+
+def test_plot_vars_take_paper_symbols_and_order_variables():
+    """[plot] vars reads names as `dualrotor plot --var` does: paper symbols (F_b) and the
+    order-tracking variables are plottable; an unknown name is refused with a hint."""
+    from dualrotor_jax._study.definition import check_plot_vars
+
+    assert check_plot_vars(["F_b", "order_amplitude_lp", "T_r"]) == ("F_b", "order_amplitude_lp", "T_r")
+    with pytest.raises(dj.InputError, match="Did you mean"):
+        check_plot_vars(["order_amplitude_l"])

@@ -25,7 +25,8 @@ from .._engine.schedule import check_speeds
 from .._params.errors import InputError
 from .._params.groups import Params, default_params, overrides_of
 from .._params.units import angular_speed
-from .._results.dataset import VARIABLES
+from .._results.dataset import ORDER_VARIABLES, VARIABLES
+from .._results.display import RESULT_SYMBOLS
 from .._thermal.response import THERMAL_VARIABLES, check_thermal_method
 from .._version import __version__
 from .axes import MODES, StudyAxis, axis_points, build_axes
@@ -174,7 +175,8 @@ class StudyDefinition:
 
 #: What a study can plot: every result variable that is a function of speed and
 #: direction (``[plot] vars``, ``dualrotor run --plot``).
-PLOTTABLE = tuple(v for v in VARIABLES if v not in ("steps_per_speed", "dt_settle", "dt_record")) + tuple(THERMAL_VARIABLES)
+PLOTTABLE = (tuple(v for v in VARIABLES if v not in ("steps_per_speed", "dt_settle", "dt_record"))
+             + tuple(ORDER_VARIABLES) + tuple(THERMAL_VARIABLES))
 
 
 def _check_int(name: str, value, minimum: int) -> int:
@@ -187,9 +189,9 @@ def check_plot_vars(plot_vars) -> tuple:
     """The names of ``[plot] vars`` / ``plot_vars``, each a variable a result can plot."""
     if isinstance(plot_vars, str) or not all(isinstance(v, str) for v in plot_vars):
         raise InputError(f"plot_vars: expected a list of variable names, got {plot_vars!r}.")
-    for v in plot_vars:
-        if v not in PLOTTABLE:
-            close = difflib.get_close_matches(v, PLOTTABLE, n=1, cutoff=0.5)
+    for v in plot_vars:  # a variable name, or its paper symbol (F_b), as `dualrotor plot --var` reads it
+        if v not in PLOTTABLE and RESULT_SYMBOLS.get(v) not in PLOTTABLE:
+            close = difflib.get_close_matches(v, PLOTTABLE + tuple(RESULT_SYMBOLS), n=1, cutoff=0.5)
             hint = f" Did you mean {close[0]!r}?" if close else f" Plottable: {', '.join(PLOTTABLE)}."
             raise InputError(f"plot_vars: no result variable {v!r}.{hint}")
     return tuple(plot_vars)
