@@ -217,7 +217,7 @@ def _dataset(params, speeds, bearing, info, data) -> xr.Dataset:
     for k, (units, long_name) in _VARIABLES.items():
         ds[k].attrs.update(units=units, long_name=long_name)
     ds["speed"].attrs.update(units="rad/s", long_name="LP rotor speed omega_1")
-    ds["mode"].attrs.update(units="-", long_name="mode (numbered at the first speed, tracked by MAC)")
+    ds["mode"].attrs.update(units="1", long_name="mode (numbered at the first speed, tracked by MAC)")
     b, o = params.bearing, params.operating
     omega_c = float(cage_speed(1.0, float(o.lam), float(b.r_i), float(b.r_o)))
     pdict = params.to_dict()

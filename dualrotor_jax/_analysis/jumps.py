@@ -215,7 +215,7 @@ def _curves(da: xr.DataArray) -> _Curves:
         speed_units = da["speed"].attrs.get("units", "rad/s")
     else:
         speeds = np.arange(da.sizes["speed"], dtype=np.float64)
-        speed_units = "-"
+        speed_units = "1"  # speed indices
     grid_dims = tuple(d for d in da.dims if d not in ("direction", "speed"))
     up = np.asarray(da.sel(direction="up").transpose(*grid_dims, "speed"), dtype=np.float64)
     down = np.asarray(da.sel(direction="down").transpose(*grid_dims, "speed"), dtype=np.float64)
@@ -273,13 +273,13 @@ def _jumps_dataset(out: dict, n_regions, extra: dict, da, curves: _Curves, name:
             a["units"] = units
         res[k].attrs.update(a)
     res["n_regions"] = (curves.grid_dims, n_regions)
-    res["n_regions"].attrs.update(units="-", long_name="number of regions found (before naming or max_regions)")
+    res["n_regions"].attrs.update(units="1", long_name="number of regions found (before naming or max_regions)")
     for k, values in extra.items():
         res[k] = (dims if values.ndim == len(dims) else curves.grid_dims, values)
         res[k].attrs.update(units=REGION_VARIABLES[k][0], long_name=REGION_VARIABLES[k][1])
     labels = list(REGIONS) if regions == "physical" else [_region_label(i) for i in range(out["omega_up"].shape[-1])]
     res = res.assign_coords(region=("region", labels))
-    res["region"].attrs.update(units="-", long_name=_REGION_NAMES[regions])
+    res["region"].attrs.update(long_name=_REGION_NAMES[regions])  # a string coordinate: no units (CF)
     keep = {c: da.coords[c] for c in da.coords if set(da.coords[c].dims) <= set(curves.grid_dims)}
     return res.assign_coords(keep)
 
@@ -473,7 +473,7 @@ def jump_table(jumps: xr.Dataset, *, skip_empty: bool = False) -> str:
 
     def head(name: str) -> str:
         u = jumps[name].attrs.get("units") if name in jumps.variables else None
-        return f"{name} [{u}]" if u and u != "-" else name
+        return f"{name} [{u}]" if u and u not in ("-", "1") else name
 
     cols = [(c, head(c), ".6g") for c in label_coords] + [("region", "region", "")]
     cols += [(k, head(k), ".1f" if kind == "speed" else ".4g") for k, (kind, _) in _OUTPUTS.items()]

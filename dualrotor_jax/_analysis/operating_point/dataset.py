@@ -108,22 +108,22 @@ def _coordinates(recording: Recording, sections: dict, spectrum: Spectrum, n_blo
                  speed: float, branch: str) -> dict:
     coords = {
         "time": ("time", recording.time, {"units": "s", "long_name": "time from the start of the recorded window"}),
-        "revolution": ("revolution", np.arange(sections["lp"][1].shape[0]), {"units": "-", "long_name": "LP revolution"}),
+        "revolution": ("revolution", np.arange(sections["lp"][1].shape[0]), {"units": "1", "long_name": "LP revolution"}),
         "hp_revolution": ("hp_revolution", np.arange(recording.hp_states.shape[0]),
-                          {"units": "-", "long_name": "HP revolution"}),
+                          {"units": "1", "long_name": "HP revolution"}),
         "dof": ("dof", np.array(list(SECTION_DOFS)), {"long_name": "degree of freedom"}),
         "frequency": ("frequency", np.arange(spectrum.amplitudes["x1"].size) * spectrum.frequency_step,
                       {"units": "Hz", "long_name": "frequency"}),
         "line": ("line", np.arange(len(spectrum.lines)), {"long_name": "spectral line"}),
         "line_label": ("line", _line_column(spectrum.lines, "label", str), {"long_name": "combination p f_L + q f_H"}),
-        "block": ("block", np.arange(n_blocks), {"units": "-", "long_name": "block of the sweep's record length"}),
-        "lag": ("lag", np.arange(1, response.return_errors.size + 1), {"units": "-", "long_name": "lag in LP revolutions"}),
+        "block": ("block", np.arange(n_blocks), {"units": "1", "long_name": "block of the sweep's record length"}),
+        "lag": ("lag", np.arange(1, response.return_errors.size + 1), {"units": "1", "long_name": "lag in LP revolutions"}),
         "speed": ((), speed, {"units": "rad/s", "long_name": "LP rotor speed omega_1"}),
         "branch": ((), branch, {"long_name": "branch (up: run-up, down: run-down)"}),
     }
     if "common" in sections:
         coords["common_period"] = ("common_period", np.arange(sections["common"][1].shape[0]),
-                                   {"units": "-", "long_name": "common period"})
+                                   {"units": "1", "long_name": "common period"})
     return coords
 
 
