@@ -23,9 +23,10 @@ import numpy as np
 import xarray as xr
 
 from .._engine.branches import continue_branches
-from .._engine.config import SweepConfig, step_schedule
+from .._engine.config import SweepConfig
 from .._engine.continuation import SPEED_OUTPUTS
-from .._params.batch import stack_params, take_members, unstack_params
+from .._engine.schedule import make_schedule
+from .._params.batch import stack_params, unstack_params
 from .._params.errors import InputError
 from .._params.groups import default_params
 from .._params.units import angular_speed
@@ -119,21 +120,14 @@ def _schedules(jobs: list[dict], batch, config: SweepConfig) -> dict:
     with the windows of the sweep's step rule over the whole batch."""
     n = max(j["speeds"].size for j in jobs)
     speeds = np.stack([np.concatenate([j["speeds"], np.full(n - j["speeds"].size, j["speeds"][-1])]) for j in jobs])
-    flat = speeds.ravel()
-    n_settle, dt_settle, n_record, dt_record = step_schedule(
-        config, flat, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
-    )
-    shape = speeds.shape
-    return {"speeds": speeds, "n_settle": n_settle.reshape(shape), "dt_settle": dt_settle.reshape(shape),
-            "n_record": n_record.reshape(shape), "dt_record": dt_record.reshape(shape)}
+    flat = make_schedule(batch, speeds.ravel(), config)  # the sweep's own rule and checks, speed by speed
+    return {k: np.asarray(v).reshape(speeds.shape) for k, v in flat.items()}
 
 
 def _check_windows(ds: xr.Dataset, batch, config: SweepConfig, speeds: np.ndarray) -> None:
     """The step rule reproduces the result's own steps (else the fine windows would not
     be the sweep's)."""
-    _, dt_settle, _, dt_record = step_schedule(
-        config, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
-    )
+    rule = make_schedule(batch, speeds, config)
     order = np.argsort(np.asarray(ds["speed"]))
 
     def along_speed(name):  # a zip study repeats the steps along its points
@@ -141,7 +135,8 @@ def _check_windows(ds: xr.Dataset, batch, config: SweepConfig, speeds: np.ndarra
         return np.asarray(da).reshape(-1, da.sizes["speed"])[0][order]
 
     recorded = (along_speed("dt_settle"), along_speed("dt_record"))
-    if not (np.allclose(dt_settle, recorded[0], rtol=1e-12) and np.allclose(dt_record, recorded[1], rtol=1e-12)):
+    if not (np.allclose(rule["dt_settle"], recorded[0], rtol=1e-12)
+            and np.allclose(rule["dt_record"], recorded[1], rtol=1e-12)):
         warnings.warn("refine_jumps: the recorded steps differ from the step rule over this result's grid "
                       "(a selection of a larger study?); the fine windows follow the rule over this grid.",
                       UserWarning, stacklevel=3)
@@ -216,7 +211,7 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
         _check_input(node, var)
     plans = {name: _plan(node, resolution, var, config, jump_options) for name, node in nodes.items()}
     # the step rule of a one-at-a-time study ran over all its groups' members together
-    rule = stack_params([m for plan in plans.values() for m in unstack_params(plan["batch"])])
+    rule = stack_params([m for plan in plans.values() for m in plan["members"]])
     jobs = [(name, job) for name, plan in plans.items() for job in plan["jobs"]]
     outs = _run_jobs(jobs, plans, rule, var) if jobs else []
     results = {name: _apply(plans[name], [(j, o) for (n, j), o in zip(jobs, outs) if n == name], resolution, var)
@@ -254,13 +249,13 @@ def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> 
         job["member"] = flat[job["point"]]
         job["s0"] = float(curves.speeds[job["start"]])
         job["v0"] = float(branch[job["direction"]][job["point"]][job["start"]])
-    return {"coarse": coarse, "jobs": jobs, "batch": batch, "curves": curves, "config": config,
+    return {"coarse": coarse, "jobs": jobs, "members": unstack_params(batch), "curves": curves, "config": config,
             "jump_speed": jump_speed}
 
 
 def _run_jobs(jobs: list, plans: dict, rule, var: str) -> list[dict]:
     """Every job of every dataset in one batch through one compiled program."""
-    params = stack_params([unstack_params(take_members(plans[n]["batch"], [j["member"]]))[0] for n, j in jobs])
+    params = stack_params([plans[n]["members"][j["member"]] for n, j in jobs])
     config = next(iter(plans.values()))["config"]
     out = continue_branches(params, _schedules([j for _, j in jobs], rule, config),
                             np.stack([j["state"] for _, j in jobs]), config)

@@ -112,8 +112,10 @@ def _tally_field(tau, y, args):
     return _record_field(tau, y, args)
 
 
-#: Rows of the record state whose rate is ``dt`` times x1, y1, x2, y2, Fx, Fy.
-_SIGNAL_ROWS = tuple(N_STATE + i for i in (4, 5, 8, 9, 0, 1))
+#: Integrals of the record window (``_record_field``) that are those of x1, y1, x2, y2,
+#: Fx, Fy, and their rows in the record state (rate ``dt`` times the signal).
+_SIGNALS = (4, 5, 8, 9, 0, 1)
+_SIGNAL_ROWS = tuple(N_STATE + i for i in _SIGNALS)
 
 _N_INTEGRALS = 13
 
@@ -229,7 +231,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
         end = jnp.concatenate([y, phase])  # what continuing the branch from here needs
         out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, speed_done(steps), end)
         if orders:
-            means = tuple(integrals[i] / (2 * T_half) for i in (4, 5, 8, 9, 0, 1))  # x1, y1, x2, y2, Fx, Fy
+            means = tuple(integrals[i] / (2 * T_half) for i in _SIGNALS)
             out = out + order_results(integrals[_N_INTEGRALS:], means, 2 * T_half)
         return (y, phase, status), out
 
