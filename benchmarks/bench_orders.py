@@ -68,7 +68,7 @@ def main() -> None:
             for n in sizes:
                 batch = _batch(n)
                 schedule = make_schedule(batch, SPEEDS, config)
-                steps = n * 2 * int(np.sum(schedule["n_settle"] + schedule["n_record"]))
+                steps = 2 * int(np.sum(schedule["n_settle"] + schedule["n_record"]))  # per member, summed
                 record = float(np.sum(schedule["n_record"]) / np.sum(schedule["n_settle"] + schedule["n_record"]))
                 for orders in VARIANTS.values():
                     integrate_batch(batch, schedule, config, orders=orders, threads=1)  # compile (and warm)

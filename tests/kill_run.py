@@ -42,7 +42,7 @@ def fake_chunk(batch, schedule, config, n_max, threads=None):
     out["amplitude_hp"] = out["amplitude_hp"] * 1e-9
     out["stressed_rollers"] = np.full_like(value, 3.0)
     out["status"] = np.zeros(value.shape, dtype=np.int32)
-    out["num_steps"] = np.broadcast_to(steps, value.shape).astype(np.int64).copy()
+    out["num_steps"] = np.broadcast_to(steps.T[:, None, :], value.shape).astype(np.int64).copy()  # (speeds, members)
     assert out["num_steps"].shape[0] == n
     return out
 

@@ -43,10 +43,9 @@ _CONCURRENT = textwrap.dedent(
         t.start()
     for t in callers:
         t.join()
-    for name in ("dynamic_load", "amplitude_lp", "stressed_rollers", "status"):
+    for name in ("dynamic_load", "amplitude_lp", "stressed_rollers", "status", "steps_per_speed"):
         joined = np.concatenate([h[name].values for h in halves])
         assert np.array_equal(whole[name].values, joined), name
-    assert all(np.array_equal(whole.steps_per_speed.values, h.steps_per_speed.values) for h in halves)
     assert np.all(whole.status.values == 0)
     print("finished")
     """

@@ -186,12 +186,13 @@ def test_windows_of_too_many_steps_are_refused_before_compiling():
 
 def test_the_runtime_estimate_counts_the_steps_the_run_takes():
     """The estimate's steps come from a few extreme members; the run's schedule from
-    all of them: the two agree (the common step is set by the largest Nb and |lam|)."""
+    all of them: the two agree (a chunk runs to its members' largest step count,
+    which the largest Nb and |lam| set)."""
     study = dj.define_study({"Nb": [12, 24], "lam": [1.1, 1.25], "nu": [5e-6, 8e-6]}, SPEEDS, chunk_size=3)
     est = runtime_estimate(study)
     plan = plan_study(study)
     sched = make_schedule(plan.members, study.speeds, study.config)
-    steps = (sched["n_settle"] + sched["n_record"]).sum()
+    steps = (sched["n_settle"] + sched["n_record"]).max(axis=1).sum()
     assert est.members == plan.n_members == 4 and est.padded_members == 6  # 2 chunks of 3
     assert est.member_steps == 6 * 2 * steps
     assert est.seconds > est.member_steps / 1e6

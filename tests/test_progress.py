@@ -63,7 +63,8 @@ def test_off_by_default_and_absent_from_the_program_then():
     always ran, at no cost."""
     batch, _ = as_batch(dj.default_params())
     sched = make_schedule(batch, np.asarray(SPEEDS), CHEAP)
-    args = tuple(np.asarray(sched[k], np.float64) for k in ("speeds", "n_settle", "dt_settle", "n_record", "dt_record"))
+    args = (np.asarray(sched["speeds"]),) + tuple(  # the one member's own windows
+        np.asarray(sched[k], np.float64)[:, 0] for k in ("n_settle", "dt_settle", "n_record", "dt_record"))
     params = jax.tree.map(lambda x: x[0], batch)
 
     def jaxpr(reports):

@@ -55,7 +55,8 @@ def _fine_continuation(ds, start_speed, direction, stop_speed):
     order = np.argsort(speeds)
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
-    arrays = tuple(np.asarray(sched[k], np.float64)[rank] for k in ("speeds", "n_settle", "dt_settle", "n_record", "dt_record"))
+    arrays = (np.asarray(sched["speeds"])[rank],) + tuple(  # the one member's own windows
+        np.asarray(sched[k], np.float64)[rank, 0] for k in ("n_settle", "dt_settle", "n_record", "dt_record"))
     state = ds.end_state.sel(direction=direction, speed=start_speed).values
     import jax
     import jax.numpy as jnp
@@ -64,8 +65,11 @@ def _fine_continuation(ds, start_speed, direction, stop_speed):
         one = take_members(params, [0])
         one = jax.tree.map(lambda x: x[0], one)
         carry = (jnp.asarray(state[:16]), jnp.asarray(state[16:]), jnp.zeros((), jnp.int32))
-        _, out = jax.jit(run_branch, static_argnums=(2, 3))(one, arrays, int(one.bearing.Nb), 1e-3, carry)
-    return speeds, np.asarray(out[2])
+        # beside a copy of itself, as every lone member runs (a vmap of one rounds
+        # differently, and the lower branches rattle and amplify rounding)
+        pair = jax.tree.map(lambda x: jnp.stack([x, x]), (one, arrays, carry))
+        _, out = jax.jit(jax.vmap(lambda p, a, c: run_branch(p, a, int(one.bearing.Nb), 1e-3, c)))(*pair)
+    return speeds, np.asarray(out[2][0])
 
 
 def _largest_step(speeds, values, direction):
@@ -78,8 +82,8 @@ def _largest_step(speeds, values, direction):
 
 @pytest.mark.parametrize("direction", ["up", "down"])
 def test_refined_jumps_equal_a_fine_continuation_from_the_same_state(coarse_sweep, refined, direction):
-    """Region B (periodic branches on both sides of its jumps): the refined jump speed
-    equals that of a fine sweep over the bracket from the same stored state."""
+    """Region B: the refined jump speed equals that of a fine sweep over the bracket
+    from the same stored state, through the engine's single-branch scan."""
     name = f"omega_{direction}"
     start = float(dj.find_jumps(coarse_sweep, jump_speed="last").sel(region="B")[name])
     sign = 1.0 if direction == "up" else -1.0

@@ -15,8 +15,6 @@ CHEAP = dj.SweepConfig(settle_time=0.1, record_revolutions=5)
 
 @pytest.fixture(scope="module")
 def product_study():
-    # e1 x delta0: every point has the same roller number and speed ratio, hence the
-    # same step schedule as when swept alone
     return dj.run_study({"e1": ["3 um", "4 um"], "delta0": ["8 um", "10 um"]}, SPEEDS, config=CHEAP, chunk_size=4)
 
 
@@ -28,11 +26,36 @@ def test_study_equals_individual_sweeps(product_study):
         for d0 in (8e-6, 10e-6):
             alone = dj.sweep(dj.default_params(e1=e1, delta0=d0), SPEEDS, config=CHEAP)
             point = st.sel(e1=e1, delta0=d0)
-            # a batch and a lone member differ by roundoff only (XLA vectorises the
-            # transcendental functions differently for different batch sizes)
-            for var in ("dynamic_load", "amplitude_lp", "T_r", "heat_total"):
-                np.testing.assert_allclose(point[var].values, alone[var].values, rtol=1e-7, err_msg=var)
+            for var in ("dynamic_load", "amplitude_lp", "end_state", "T_r", "heat_total"):
+                np.testing.assert_array_equal(point[var].transpose(*alone[var].dims).values, alone[var].values, err_msg=var)
     assert st.attrs["integrated_members"] == 4
+
+
+def test_a_grid_point_does_not_depend_on_its_companions():
+    """#17 item 4: a point of a study mixing roller numbers and speed ratios (each
+    member its own steps) is bitwise the sweep of that point alone, across the loop
+    of region A where the bearing rattles and small differences would grow; and the
+    base point of a one-at-a-time study (other companions, other chunks) is bitwise
+    the same sweep."""
+    speeds = np.array([640.0, 680.0, 700.0, 720.0])
+    st = dj.run_study({"Nb": [16, 24], "lam": [1.1, 1.2]}, speeds, config=CHEAP, chunk_size=3, thermal_method="direct")
+    oat = dj.run_study({"Nb": [12, 24], "lam": [1.2, 1.25], "e1": ["3 um", "5 um"]}, speeds, config=CHEAP,
+                       mode="one-at-a-time", chunk_size=4)
+    base = dj.default_params()
+    for Nb in (16, 24):
+        for lam in (1.1, 1.2):
+            alone = dj.sweep(base.replace(Nb=Nb, lam=lam), speeds, config=CHEAP)
+            point = st.sel(Nb=Nb, lam=lam)
+            for var in ("dynamic_load", "amplitude_lp", "window_variation", "end_state", "order_amplitude_force",
+                        "steps_per_speed", "T_r"):
+                np.testing.assert_array_equal(point[var].transpose(*alone[var].dims).values, alone[var].values,
+                                              err_msg=f"{var}, Nb {Nb}, lam {lam}")
+    alone = dj.sweep(base, speeds, config=CHEAP)
+    for group, coord in (("Nb", {"Nb": int(base.bearing.Nb)}), ("lam", {"lam": float(base.operating.lam)})):
+        at_base = oat[group].to_dataset().sel(coord)
+        for var in ("dynamic_load", "end_state", "dt_record"):
+            np.testing.assert_array_equal(at_base[var].transpose(*alone[var].dims).values, alone[var].values,
+                                          err_msg=f"{var}, group {group}")
 
 
 def test_chunking_is_invisible(product_study):

@@ -1,6 +1,7 @@
-"""Invariants of the batched sweep: a members-last batch equals its members run
-alone, splitting it over threads changes nothing, one compilation per study shape,
-results labelled and recorded."""
+"""Invariants of the batched sweep: a batch equals its members run alone, bitwise
+(each member its own steps and the same arithmetic in any batch), splitting it over
+threads changes nothing, one compilation per study shape, results labelled and
+recorded."""
 
 import json
 
@@ -36,29 +37,47 @@ def _engine(members, *, config=CHEAP, **options):
         return _sweep.integrate_batch(batch, schedule, config, **options)
 
 
+_OUTPUTS = ("dynamic_load", "amplitude_lp", "amplitude_hp", "mean_force_x", "mean_force_y", "stressed_rollers",
+            "window_variation", "status", "num_steps", "end_state", "order_amplitude_lp", "order_phase_force")
+
+
 @pytest.mark.parametrize("layout", ["members-last", "vmap"])
 def test_batch_equals_loop(members, layout):
-    """A batch mixing roller numbers, integrated members last (one ODE for the batch)
-    or as a vmap of one member's ODE, equals its members run alone with the same steps.
-
-    Members run alone would choose their own (larger) step, so each is run inside a
-    batch padded with the batch's finest member, which fixes the common step."""
+    """A batch mixing roller numbers and speed ratios (so each member has its own
+    steps), integrated members last or as a vmap, equals its members run alone,
+    bitwise: a member's steps and arithmetic do not depend on its companions."""
     batch_result = _engine(members, layout=layout)
-    finest = members[0]  # Nb = 24: the fastest roller-passing frequency
     for i, m in enumerate(members):
-        alone = dj.sweep([m, finest], LOW_SPEEDS, config=CHEAP, thermal=False).isel(member=0)
-        for var in ("dynamic_load", "amplitude_lp", "amplitude_hp", "mean_force_x", "stressed_rollers"):
-            a = batch_result[var][i]
-            b = alone[var].values
-            np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-14 * np.max(np.abs(b)), err_msg=f"{var}, member {i}")
+        alone = _engine([m])
+        for var in _OUTPUTS:
+            np.testing.assert_array_equal(batch_result[var][i], alone[var][0], err_msg=f"{var}, member {i}")
+
+
+def test_a_member_does_not_depend_on_its_batch(members):
+    """The same member at different positions of batches of different sizes (vmap
+    and members last, padded shards) and alone through ``dj.sweep``: bitwise equal.
+    The one exception is opt-in: ``batch_invariant=False`` integrates a lone member
+    by a faster program that agrees to rounding only."""
+    target = members[2]
+    filler = [members[0].replace(e1=e) for e in np.linspace(2e-6, 6e-6, 40)]
+    ref = dj.sweep(target, LOW_SPEEDS, config=CHEAP, thermal=False)
+    for n, pos in ((2, 1), (5, 0), (17, 16), (40, 23)):
+        batch = filler[:n]
+        batch[pos] = target
+        out = _engine(batch)
+        for var in ("dynamic_load", "amplitude_hp", "end_state"):
+            np.testing.assert_array_equal(out[var][pos], ref[var].values, err_msg=f"{var}, batch {n}")
+    fast = dj.sweep(target, LOW_SPEEDS, config=CHEAP, thermal=False, batch_invariant=False)
+    assert fast.attrs["batch_invariant"] == "false" and ref.attrs["batch_invariant"] == "true"
+    np.testing.assert_allclose(fast.dynamic_load, ref.dynamic_load, rtol=1e-9)
 
 
 def test_threads_change_no_result(members):
-    """The batch split into shards run concurrently (2 and 3 threads, the last shard
-    padded) gives bitwise the same outputs, and its first members bitwise the
-    results of the smaller batch."""
+    """The batch split into shards run concurrently (2 and 3 threads, the shards
+    padded to whole vectors) gives bitwise the same outputs, and its first members
+    bitwise the results of the smaller batch."""
     seams = {"layout": "members-last", "min_members_per_thread": 1}
-    batch = members * 2 + members[:1]  # 7 members: shards of 4 + 3, or 3 + 3 + 1
+    batch = members * 11 + members[:2]  # 35 members: shards of 24 + 11, or 16 + 16 + 3 (padded)
     one = _engine(batch, threads=1, **seams)
     for threads in (2, 3):
         split = _engine(batch, threads=threads, **seams)
@@ -98,16 +117,19 @@ def test_dataset_labels_and_provenance(batch_result):
 
 
 def test_steps_follow_the_step_rule(batch_result):
+    """Each member's steps follow the rule for its own roller-passing frequency
+    (docs/model.md section 3), not its batch's fastest."""
     ds = batch_result
     w = ds.speed.values
-    lam, ri, ro = 1.25, 0.0565, 0.0685  # the batch's fastest roller passing: member 0 or 2
-    fastest = np.maximum(24 * (w * ri + 1.2 * w * ro) / (ri + ro), 12 * (w * ri + lam * w * ro) / (ri + ro))
-    dt_rule = np.minimum(5e-5, 2 * np.pi / (16 * fastest))
-    record = 5 * 2 * np.pi / w
-    assert np.all(ds.dt_record.values <= dt_rule * (1 + 1e-12))
-    assert np.all(ds.dt_record.values > dt_rule * (1 - 1e-2))
-    n = np.ceil(0.1 / dt_rule - 1e-9) + 2 * np.ceil(record / (2 * dt_rule) - 1e-9)  # record: two equal halves
-    np.testing.assert_array_equal(ds.steps_per_speed.values, n)
+    ri, ro = 0.0565, 0.0685
+    for i, (Nb, lam) in enumerate(((24, 1.2), (16, 1.2), (12, 1.25))):
+        fastest = Nb * (w * ri + lam * w * ro) / (ri + ro)
+        dt_rule = np.minimum(5e-5, 2 * np.pi / (16 * fastest))
+        record = 5 * 2 * np.pi / w
+        dt = ds.dt_record.values[i]
+        assert np.all(dt <= dt_rule * (1 + 1e-12)) and np.all(dt > dt_rule * (1 - 1e-2)), i
+        n = np.ceil(0.1 / dt_rule - 1e-9) + 2 * np.ceil(record / (2 * dt_rule) - 1e-9)  # record: two equal halves
+        np.testing.assert_array_equal(ds.steps_per_speed.values[i], n)
 
 
 @pytest.mark.parametrize(

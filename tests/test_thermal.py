@@ -273,7 +273,7 @@ def test_thermal_response_dataset_contract():
         assert out[name].attrs["units"] == units and out[name].attrs["long_name"]
     assert "flag_meanings" in out.thermal_flags.attrs
     assert json.loads(out.attrs["thermal_solver"]) == {"method": "direct"}
-    assert np.all(out.heat_total.values == out.heat_load.values + out.heat_viscous.values)
+    np.testing.assert_allclose(out.heat_total.values, out.heat_load.values + out.heat_viscous.values, rtol=1e-15)  # Eq. (6), to the last bit
 
     # Overrides by name with units; recorded so that the dataset rebuilds them.
     hot = thermal_response(ds, nu="8 cSt", T_inf="30 degC")

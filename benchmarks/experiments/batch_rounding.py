@@ -1,15 +1,32 @@
-"""Is a member's arithmetic independent of the batch it is integrated in? (#17 item 4)
+"""Is a member's result independent of the batch it is integrated in? (#17 item 4)
 
-Integrates the same members in batches of different sizes, members last and vmapped,
-and says which agree bitwise with the 8-member batch; also the throughput of one
-member in each layout. Short windows; a few minutes on 2 cores.
+Integrates one target member at different positions of batches of different sizes,
+beside companions with other speed ratios and roller numbers (so other steps), in
+both layouts, and says which results agree bitwise with the target alone through
+``dj.sweep``. Then times what the invariance costs: a lone member integrated alone
+(``batch_invariant=False``) against beside a copy of itself (the default), and a
+512-member shard with and without XLA's YNNPACK fusions. Short windows; a few
+minutes on 2 cores.
 
     .venv/bin/python benchmarks/experiments/batch_rounding.py
 
-Measured 17 Dec 2026 (2-core Xeon, jax 0.10.2): members last, batches of 2, 4 and 8
-agree bitwise; 9 and 16 differ from 8, and so does batch 1 (about 1e-10 relative in F_b,
-5e-9 in the end state); the thread split (equal shards) changes nothing. One member:
-vmap 3.1e5, members last 2.0e5 member-steps/s (one thread).
+What it showed (17 Dec 2026, 2-core Xeon with AVX-512, jax 0.10.2), and what the
+engine does about each cause:
+
+1. Step times. Diffrax's ``ConstantStepSize`` forms step ends as fractions of the
+   window (``t1 k / n``), off whole numbers by an ulp depending on ``n``; a member
+   held after its own steps inside a longer window saw other times than alone.
+   ``UnitSteps`` now steps ``t + 1``, exact.
+2. YNNPACK. Above ~200 members XLA:CPU hands the roller sums to YNNPACK, which
+   rounds differently from XLA's own loops (members 256-512 differed from 16-128
+   by ~1e-12). Turned off in ``CPU_COMPILER_OPTIONS``.
+3. Scalar code. For a few members XLA emits scalar loops, and for a shard that is no
+   whole number of 8-lane vectors a scalar remainder: both round differently.
+   Members-last shards are padded to a multiple of 8, at least 16.
+4. A vmap of one member is simplified by XLA to other arithmetic (~1e-12); vmaps of
+   2 or more agree with members last. A lone member runs beside a copy of itself.
+
+With all four, every case below agrees bitwise.
 """
 
 from __future__ import annotations
@@ -23,30 +40,73 @@ import dualrotor_jax as dj
 from dualrotor_jax._engine import batched
 from dualrotor_jax._engine.schedule import make_schedule
 
-CONFIG = dj.SweepConfig(settle_time=0.05, record_revolutions=4)
-SPEEDS = np.arange(600.0, 760.0, 20.0)
-KEYS = ("dynamic_load", "amplitude_lp", "end_state")
+CONFIG = dj.SweepConfig(settle_time=0.02, record_revolutions=4)
+SPEEDS = np.arange(600.0, 700.0, 20.0)
+
+
+def _companions(n: int, rng) -> list:
+    return [dj.default_params(e1=float(rng.uniform(2e-6, 6e-6)), lam=float(rng.choice([1.1, 1.2, 1.25])),
+                              Nb=int(rng.choice([16, 20, 24]))) for _ in range(n)]
+
+
+def _run(batch, **options):
+    batch = dj.stack_params(batch)
+    return batched.integrate_batch(batch, make_schedule(batch, SPEEDS, CONFIG), CONFIG, n_max=24, **options)
+
+
+def _best(fn, repeat: int = 3) -> float:
+    fn()  # compile
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def invariance() -> None:
+    target = dj.default_params(e1=4e-6)
+    alone = dj.sweep(target, SPEEDS, config=CONFIG, thermal=False)
+    rng = np.random.default_rng(1)
+    for n, pos, layout, threads in ((2, 1, "vmap", 1), (5, 0, "vmap", 1), (8, 7, "members-last", 1),
+                                    (9, 8, "members-last", 1), (16, 3, "members-last", 1),
+                                    (64, 40, "members-last", 2), (256, 0, "members-last", 1),
+                                    (512, 300, "members-last", 1)):
+        batch = _companions(n, rng)
+        batch[pos] = target
+        out = _run(batch, layout=layout, threads=threads)
+        same = all(np.array_equal(out[k][pos], alone[k].values) for k in ("dynamic_load", "amplitude_lp", "end_state"))
+        print(f"batch {n:3d} at {pos:3d}, {layout:12s} {threads} thread(s): bitwise equal to the member alone: {same}")
+    fast = dj.sweep(target, SPEEDS, config=CONFIG, thermal=False, batch_invariant=False)
+    rel = float(np.max(np.abs(fast.dynamic_load - alone.dynamic_load) / alone.dynamic_load))
+    print(f"batch_invariant=False: max relative difference in F_b {rel:.2g}")
+
+
+def cost() -> None:
+    one = [dj.default_params()]
+    steps = int(2 * (make_schedule(dj.stack_params(one), SPEEDS, CONFIG)["n_settle"][:, 0]
+                     + make_schedule(dj.stack_params(one), SPEEDS, CONFIG)["n_record"][:, 0]).sum())
+    fast = _best(lambda: _run(one, batch_invariant=False, threads=1))
+    pair = _best(lambda: _run(one, threads=1))
+    print(f"one member: alone {steps / fast:.3g}, beside a copy {steps / pair:.3g} member-steps/s "
+          f"({pair / fast:.2f}x the time)")
+    members = [dj.default_params(e1=e) for e in np.linspace(3e-6, 6e-6, 512)]
+    options = dict(batched.CPU_COMPILER_OPTIONS)
+    rates = {}
+    for label, opts in (("without YNNPACK", options),
+                        ("with YNNPACK", {k: v for k, v in options.items() if "ynn" not in k})):
+        batched.CPU_COMPILER_OPTIONS = opts
+        batched._COMPILED.clear()
+        rates[label] = 512 * steps / _best(lambda: _run(members, threads=1), repeat=2)
+    batched.CPU_COMPILER_OPTIONS = options
+    batched._COMPILED.clear()
+    print("512 members, one thread: " + ", ".join(f"{k} {v:.3g} member-steps/s" for k, v in rates.items()))
 
 
 def main() -> None:
     with jax.enable_x64(True):
-        members = [dj.default_params(e1=e) for e in np.linspace(3e-6, 6e-6, 16)]
-        sched = make_schedule(dj.stack_params(members), SPEEDS, CONFIG)
-        runs = {}
-        for n, layout in ((1, "vmap"), (1, "members-last"), (2, "members-last"), (4, "members-last"),
-                          (8, "members-last"), (9, "members-last"), (16, "members-last")):
-            batch = dj.stack_params(members[:n])
-            batched.integrate_batch(batch, sched, CONFIG, layout=layout, threads=1)  # compile
-            t = time.perf_counter()
-            runs[n, layout] = batched.integrate_batch(batch, sched, CONFIG, layout=layout, threads=1)
-            dt = time.perf_counter() - t
-            steps = int(2 * (sched["n_settle"] + sched["n_record"]).sum()) * n
-            print(f"batch {n:2d} {layout:12s} {steps / dt:9.3g} member-steps/s")
-    ref = runs[8, "members-last"]
-    for (n, layout), out in runs.items():
-        same = all(np.array_equal(out[k][0], ref[k][0]) for k in KEYS)
-        rel = max(float(np.max(np.abs(out[k][0] - ref[k][0]) / (np.abs(ref[k][0]) + 1e-30))) for k in KEYS)
-        print(f"batch {n:2d} {layout:12s} member 0 bitwise equal to batch 8 members last: {same} (max rel. diff {rel:.2g})")
+        invariance()
+        cost()
 
 
 if __name__ == "__main__":

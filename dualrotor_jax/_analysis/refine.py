@@ -25,7 +25,7 @@ import xarray as xr
 from .._engine.branches import continue_branches
 from .._engine.config import SweepConfig
 from .._engine.continuation import SPEED_OUTPUTS
-from .._engine.schedule import make_schedule
+from .._engine.schedule import WINDOWS, make_schedule
 from .._params.batch import stack_params, unstack_params
 from .._params.errors import InputError
 from .._params.groups import default_params
@@ -115,31 +115,32 @@ def _jobs(coarse: xr.Dataset, last: xr.Dataset, curves, grid_shape: tuple, resol
     return [j for j in jobs if j["speeds"].size]
 
 
-def _schedules(jobs: list[dict], batch, config: SweepConfig) -> dict:
+def _schedules(jobs: list[dict], members: list, config: SweepConfig) -> dict:
     """Fine speeds of every job, padded to one length by repeating the last speed,
-    with the windows of the sweep's step rule over the whole batch."""
+    with the windows of the sweep's step rule for the job's own member (``members``:
+    one parameter set per job)."""
     n = max(j["speeds"].size for j in jobs)
     speeds = np.stack([np.concatenate([j["speeds"], np.full(n - j["speeds"].size, j["speeds"][-1])]) for j in jobs])
-    flat = make_schedule(batch, speeds.ravel(), config)  # the sweep's own rule and checks, speed by speed
-    return {k: np.asarray(v).reshape(speeds.shape) for k, v in flat.items()}
+    # the sweep's own rule and checks, member by member (each job its own speeds)
+    each = [make_schedule(m, s, config) for m, s in zip(members, speeds)]
+    return {"speeds": speeds, **{k: np.stack([e[k][:, 0] for e in each]) for k in WINDOWS}}
 
 
-def _check_windows(ds: xr.Dataset, batch, config: SweepConfig, speeds: np.ndarray) -> None:
-    """The step rule reproduces the result's own steps (else the fine windows would not
-    be the sweep's)."""
-    rule = make_schedule(batch, speeds, config)
+def _check_windows(ds: xr.Dataset, batch, var: str, grid_dims: tuple, config: SweepConfig,
+                   speeds: np.ndarray) -> None:
+    """The step rule reproduces the result's own steps, point by point (else the fine
+    windows would not be the sweep's)."""
+    rule = make_schedule(batch, speeds, config)  # (speeds, points)
     order = np.argsort(np.asarray(ds["speed"]))
+    template = ds[var].isel(direction=0, drop=True)
 
-    def along_speed(name):  # a zip study repeats the steps along its points
-        da = ds[name].transpose(..., "speed")
-        return np.asarray(da).reshape(-1, da.sizes["speed"])[0][order]
+    def recorded(name):  # (points, speeds), the grid's points in the order of ``batch``
+        da = xr.broadcast(ds[name], template)[0].transpose(*grid_dims, "speed")
+        return np.asarray(da).reshape(-1, da.sizes["speed"])[:, order]
 
-    recorded = (along_speed("dt_settle"), along_speed("dt_record"))
-    if not (np.allclose(rule["dt_settle"], recorded[0], rtol=1e-12)
-            and np.allclose(rule["dt_record"], recorded[1], rtol=1e-12)):
-        warnings.warn("refine_jumps: the recorded steps differ from the step rule over this result's grid "
-                      "(a selection of a larger study?); the fine windows follow the rule over this grid.",
-                      UserWarning, stacklevel=3)
+    if not all(np.allclose(rule[k].T, recorded(k), rtol=1e-12) for k in ("dt_settle", "dt_record")):
+        warnings.warn("refine_jumps: the recorded steps differ from the step rule at this result's points; "
+                      "the fine windows follow the rule.", UserWarning, stacklevel=3)
 
 
 def _locate(job: dict, values: np.ndarray, start_value: float, jump_rtol: float, thr_abs: float, jump_speed: str):
@@ -181,7 +182,7 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
     ----------
     ds : xarray.Dataset or xarray.DataTree
         A result of :func:`sweep` or :func:`run_study` (a DataTree: every group, all
-        groups' jumps in one batch, with the step rule over all their members).
+        groups' jumps in one batch, each member's windows by its own step rule).
     resolution : float or str
         The fine speed step (rad/s, or a string with units: ``"1 rad/s"``, ``"10 rpm"``).
     var : str
@@ -210,14 +211,14 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
     for node in nodes.values():
         _check_input(node, var)
     plans = {name: _plan(node, resolution, var, config, jump_options) for name, node in nodes.items()}
-    # the step rule of a one-at-a-time study ran over all its groups' members together
-    rule = stack_params([m for plan in plans.values() for m in plan["members"]])
     jobs = [(name, job) for name, plan in plans.items() for job in plan["jobs"]]
-    outs = _run_jobs(jobs, plans, rule, var) if jobs else []
+    outs = _run_jobs(jobs, plans, var) if jobs else []
     results = {name: _apply(plans[name], [(j, o) for (n, j), o in zip(jobs, outs) if n == name], resolution, var)
                for name in nodes}
     for name, node in nodes.items():
-        _check_windows(node, rule, plans[name]["config"], plans[name]["curves"].speeds)
+        plan = plans[name]
+        _check_windows(node, stack_params(plan["members"]), var, plan["curves"].grid_dims, plan["config"],
+                       plan["curves"].speeds)
     if not isinstance(ds, xr.DataTree):
         return results[""]
     tree = xr.DataTree.from_dict({f"/{name}": r for name, r in results.items()})
@@ -253,11 +254,12 @@ def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> 
             "jump_speed": jump_speed}
 
 
-def _run_jobs(jobs: list, plans: dict, rule, var: str) -> list[dict]:
+def _run_jobs(jobs: list, plans: dict, var: str) -> list[dict]:
     """Every job of every dataset in one batch through one compiled program."""
-    params = stack_params([plans[n]["members"][j["member"]] for n, j in jobs])
+    members = [plans[n]["members"][j["member"]] for n, j in jobs]
+    params = stack_params(members)
     config = next(iter(plans.values()))["config"]
-    out = continue_branches(params, _schedules([j for _, j in jobs], rule, config),
+    out = continue_branches(params, _schedules([j for _, j in jobs], members, config),
                             np.stack([j["state"] for _, j in jobs]), config)
     return [{"status": out["status"][i], var: out[var][i]} for i in range(len(jobs))]
 

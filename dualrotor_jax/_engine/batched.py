@@ -53,11 +53,11 @@ def _integrate_program(params: Params, schedule, carry, n_max: int, amplitude_bo
     global TRACE_COUNT
     TRACE_COUNT += 1
     with progress.tracing_reports(reports):
-        if layout == "vmap":  # members first: one member's ODE, vmapped
+        if layout == "vmap":  # members first: one member's ODE, vmapped (its own schedule)
             y0, phase0, status0 = carry
-            return jax.vmap(lambda p, c: member_sweep(p, schedule, n_max, amplitude_bound, orders, carry=c))(
-                params, (y0.T, phase0.T, status0)
-            )
+            axes = (None,) + (1,) * (len(schedule) - 1)  # speeds shared; windows per member
+            return jax.vmap(lambda p, s, c: member_sweep(p, s, n_max, amplitude_bound, orders, carry=c),
+                            in_axes=(0, axes, 0))(params, schedule, (y0.T, phase0.T, status0))
         out = member_sweep(params, schedule, n_max, amplitude_bound, orders, carry=carry)  # (2, speeds[, orders], members)
         return tuple(jnp.moveaxis(v, -1, 0) for v in out)
 
@@ -74,16 +74,32 @@ _START_LOCK = threading.Lock()
 
 #: Batches with fewer members than this are integrated as a ``vmap`` of one member's
 #: ODE (members first), larger ones as one members-last ODE (split over threads).
-#: With a few members, members first vectorises across the 16 state components
-#: instead (batch 1: 3.7e5 against 2.7e5 member-steps/s); from batch 64 on, members
-#: last wins (1.3x at 64 and 512). The layouts agree to rounding (``tests/test_sweep.py``).
-MEMBERS_LAST_FROM = 8
+#: Members first vectorises across the 16 state components instead: 6 members take
+#: 0.36 s where a members-last shard of 16 (the smallest, :data:`MIN_SHARD_MEMBERS`)
+#: takes 0.66 s (``benchmarks/experiments/batch_rounding.py``). Both layouts give a
+#: member bitwise the same results, except a vmap of *one* member, which XLA
+#: simplifies to other arithmetic (about 1e-12 apart): a lone member is therefore
+#: integrated beside a copy of itself unless ``batch_invariant=False``.
+MEMBERS_LAST_FROM = 16
+
+#: Members-last shards hold a multiple of :data:`SHARD_LANES` members and at least
+#: :data:`MIN_SHARD_MEMBERS` (padded with copies of the last member, dropped after).
+#: With these shapes (and :data:`CPU_COMPILER_OPTIONS`) every member's arithmetic is
+#: the same whatever its shard's size and its position in it: XLA vectorises the
+#: member axis in whole 8-lane vectors, never a scalar remainder loop or the scalar
+#: code it emits for a few members, which round differently (``tests/test_sweep.py``;
+#: ``benchmarks/experiments/batch_rounding.py``).
+SHARD_LANES = 8
+MIN_SHARD_MEMBERS = 16
 
 
 #: XLA:CPU options of the compiled sweep. 512-bit vectors: measured 1.3x on the
 #: members-last step where the CPU has AVX-512 (``benchmarks/README.md``); LLVM
-#: caps the width at what the CPU supports, so elsewhere it changes nothing.
-CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512}
+#: caps the width at what the CPU supports, so elsewhere it changes nothing. No
+#: YNNPACK fusions: XLA hands the roller sums of shards above ~200 members to
+#: YNNPACK, whose reductions round differently from XLA's own loops, so a member's
+#: result would depend on its shard's size.
+CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512, "xla_cpu_experimental_ynn_fusion_type": ""}
 
 _COMPILED: dict = {}
 
@@ -152,14 +168,28 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
     return start, sweep
 
 
-def _shards(batch: Params, n: int) -> list[Params]:
-    """``batch`` split into at most ``n`` equal shards (the last padded with copies
-    of the last member, which are dropped afterwards)."""
-    (size,) = batch.batch_shape
+def shard_size(size: int, n: int, layout: str, batch_invariant: bool = True) -> int:
+    """Members per shard for ``size`` members split ``n`` ways: the whole batch for
+    ``vmap`` (at least 2 where ``batch_invariant``); members last, a multiple of
+    :data:`SHARD_LANES`, at least :data:`MIN_SHARD_MEMBERS`."""
     per = -(-size // n)
+    if layout == "vmap":
+        return max(per, 2) if batch_invariant else per
+    return max(MIN_SHARD_MEMBERS, -(-per // SHARD_LANES) * SHARD_LANES)
+
+
+def _shards(batch: Params, sched: tuple, per: int) -> list[tuple[Params, tuple]]:
+    """``batch`` and its members' windows split into shards of ``per`` members (the
+    last padded with copies of the last member, which are dropped afterwards)."""
+    (size,) = batch.batch_shape
     n = -(-size // per)  # no shard of padding only
     padded = pad_batch(batch, per * n)
-    return [jax.tree.map(lambda x, i=i: np.asarray(x)[i * per : (i + 1) * per], padded) for i in range(n)]
+    speeds, windows = sched[0], [np.pad(w, ((0, 0), (0, per * n - size)), mode="edge") for w in sched[1:]]
+    return [
+        (jax.tree.map(lambda x, i=i: np.asarray(x)[i * per : (i + 1) * per], padded),
+         (speeds,) + tuple(np.ascontiguousarray(w[:, i * per : (i + 1) * per]) for w in windows))
+        for i in range(n)
+    ]
 
 
 def integrate_batch(
@@ -172,23 +202,27 @@ def integrate_batch(
     layout: str | None = None,
     min_members_per_thread: int = MIN_MEMBERS_PER_THREAD,
     orders: tuple | None = None,
+    batch_invariant: bool = True,
 ) -> dict:
     """The compiled batched sweep: NumPy outputs of shape ``(members, 2, speeds)``.
 
     Inputs must already be validated. ``schedule`` comes from
-    :func:`~dualrotor_jax._engine.schedule.make_schedule` (a study computes it once for
-    all its chunks, so that every chunk integrates with the same steps); ``n_max``
-    (default: the batch's largest Nb) is the roller padding.
+    :func:`~dualrotor_jax._engine.schedule.make_schedule`: each member's own windows,
+    ``(speeds, members)`` (a schedule over speeds only is applied to every member);
+    ``n_max`` (default: the batch's largest Nb) is the roller padding.
 
     ``threads`` (default :func:`default_threads`: every core of the process): a
     members-last batch is split into equal shards (at least ``min_members_per_thread``
-    members each, at most :data:`MAX_MEMBERS_PER_SHARD`), integrated concurrently by
-    that many threads with one compiled program.
-    Members are independent, so the split changes no result (bitwise; tested).
+    members each, at most :data:`MAX_MEMBERS_PER_SHARD`, rounded up by
+    :func:`shard_size`), integrated concurrently by that many threads with one
+    compiled program. A member's result is bitwise the same in every batch, whatever
+    its size, split, layout and the member's companions and their steps (tested).
 
-    ``layout`` (``"vmap"`` or ``"members-last"``; default: ``"vmap"`` below
-    :data:`MEMBERS_LAST_FROM` members) and ``min_members_per_thread`` are private
-    seams for the tests, which check that neither changes a result.
+    ``batch_invariant`` (default True): a lone member is integrated beside a copy of
+    itself (vmap of 2; 1.35x the time of one), because a vmap of one member rounds
+    differently (about 1e-12); ``False`` takes the faster lone path. ``layout``
+    (``"vmap"`` or ``"members-last"``) and ``min_members_per_thread`` are private
+    seams for the tests.
 
     ``orders`` (default: :func:`~dualrotor_jax._engine.orders.tracked_orders` of
     ``config.orders``, i.e. 1xLP, 1xHP and the user's) are the orders tracked in the
@@ -202,14 +236,10 @@ def integrate_batch(
     threads = default_threads() if threads is None else int(threads)
     if threads < 1:
         raise ValueError(f"threads: expected an integer >= 1, got {threads!r}.")
-    sched = (
-        np.asarray(schedule["speeds"], np.float64),
-        schedule["n_settle"].astype(np.float64),
-        np.asarray(schedule["dt_settle"], np.float64),
-        schedule["n_record"].astype(np.float64),
-        np.asarray(schedule["dt_record"], np.float64),
-    )
     (size,) = batch.batch_shape
+    sched = (np.asarray(schedule["speeds"], np.float64),) + tuple(
+        _per_member(schedule[k], size) for k in ("n_settle", "dt_settle", "n_record", "dt_record")
+    )
     # The layout follows the batch, never the thread count, so that results do
     # not depend on the threads (the two layouts agree to rounding, not bitwise).
     if layout is None:
@@ -219,33 +249,40 @@ def integrate_batch(
     n = 1 if layout == "vmap" else max(
         1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD)
     )
-    shards = _shards(batch, n)
+    shards = _shards(batch, sched, shard_size(size, n, layout, batch_invariant))
     orders = tracked_orders(config.orders) if orders is None else tuple(orders)
-    start, sweep = _compiled_programs(shards[0], sched, n_max, float(config.amplitude_bound), layout, orders)
-    with progress.chunk_weight(size if layout == "vmap" else len(shards)):
-        outs = _execute(start, sweep, shards, sched, threads)
+    start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), layout, orders)
+    with progress.chunk_weight(size if layout == "vmap" else len(shards)):  # the padding copy is no member
+        outs = _execute(start, sweep, shards, threads)
     return {
         name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
         for k, name in enumerate(speed_outputs(orders))
     }
 
 
-def _execute(start, sweep, shards, sched, threads: int) -> list:
-    """Run the compiled sweep on every shard: the start states first, one at a time
-    (:data:`_START_LOCK`), then the sweeps one after another, or concurrently from
-    ``threads`` threads."""
+def _per_member(windows, size: int) -> np.ndarray:
+    """A schedule's windows as float64 ``(speeds, members)``: per member, or (an older
+    caller's schedule common to the batch) over speeds only, the same for each."""
+    w = np.asarray(windows, np.float64)
+    return np.ascontiguousarray(np.broadcast_to(w[:, None] if w.ndim == 1 else w, (w.shape[0], size)))
+
+
+def _execute(start, sweep, shards, threads: int) -> list:
+    """Run the compiled sweep on every ``(shard, windows)``: the start states first, one
+    at a time (:data:`_START_LOCK`), then the sweeps one after another, or concurrently
+    from ``threads`` threads."""
     carries = []
     with _START_LOCK:
-        for shard in shards:
+        for shard, _ in shards:
             carries.append(jax.block_until_ready(start(shard)))
     if len(shards) == 1 or threads == 1:
-        return [jax.block_until_ready(sweep(shard, sched, carry)) for shard, carry in zip(shards, carries)]
+        return [jax.block_until_ready(sweep(shard, sched, carry)) for (shard, sched), carry in zip(shards, carries)]
     else:  # the executions run concurrently: XLA releases the GIL
         x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
 
-        def run(shard, carry):
+        def run(shard_sched, carry):
             with jax.enable_x64(x64):
-                return jax.block_until_ready(sweep(shard, sched, carry))
+                return jax.block_until_ready(sweep(*shard_sched, carry))
 
         with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
             return list(pool.map(run, shards, carries))

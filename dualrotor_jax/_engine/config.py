@@ -26,8 +26,8 @@ class SweepConfig(eqx.Module):
     ----------
     steps_per_period : int
         Fixed RK4 steps per period of the fastest excitation, the roller-passing
-        frequency ``Nb |omega_c|`` (or ``|omega_1|``, ``|omega_2|`` if faster), taken
-        over the whole batch so that all members share one step (-).
+        frequency ``Nb |omega_c|`` (or ``|omega_1|``, ``|omega_2|`` if faster), of
+        each member on its own: its steps never depend on the batch it is in (-).
     max_dt : float
         Upper bound of the step (s), so that the bearing's contact modes stay
         resolved at low speed.
@@ -74,7 +74,7 @@ class SweepConfig(eqx.Module):
         return {
             "solver": "RK4 (classical, fixed step, diffrax)",
             "step_rule": (
-                "dt = min(max_dt, 2 pi / (steps_per_period * max over the batch of "
+                "per member: dt = min(max_dt, 2 pi / (steps_per_period * "
                 "max(Nb |omega_c|, |omega_1|, |omega_2|))), then shortened so that each "
                 "window holds a whole number of steps"
             ),
@@ -125,21 +125,18 @@ def _integer(x) -> bool:
 MAX_STEPS_PER_WINDOW = 10**8
 
 
-def step_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
-    """Per-speed windows and steps common to a batch (NumPy, before compiling).
-
-    Returns ``(n_settle, dt_settle, n_record, dt_record)`` arrays over speeds:
-    step counts (int) and step sizes (s).
-    """
-    speeds = np.asarray(speeds, dtype=np.float64)[:, None]
-    lam, Nb = np.atleast_1d(lam)[None, :], np.atleast_1d(Nb)[None, :]
-    r_i, r_o = np.atleast_1d(r_i)[None, :], np.atleast_1d(r_o)[None, :]
+def _fastest_frequency(speeds, lam, Nb, r_i, r_o):
+    """The fastest of the LP, HP and roller-passing frequencies (rad/s), broadcast."""
     w2 = lam * speeds
     wc = (speeds * r_i + w2 * r_o) / (r_i + r_o)
-    fastest = np.max(np.maximum(np.maximum(Nb * np.abs(wc), np.abs(speeds)), np.abs(w2)), axis=1)
-    dt = np.minimum(config.max_dt, 2 * np.pi / (config.steps_per_period * fastest))
+    return np.maximum(np.maximum(Nb * np.abs(wc), np.abs(speeds)), np.abs(w2))
+
+
+def _windows(config: SweepConfig, speeds, dt):
+    """Step counts and steps of the settle and record windows for steps of at most
+    ``dt`` (s), broadcast over ``speeds`` (rad/s, the last axis or one per row)."""
     settle = config.settle_time
-    record = config.record_revolutions * 2 * np.pi / speeds[:, 0]
+    record = config.record_revolutions * 2 * np.pi / speeds
     most = max(float(np.max(settle / dt)), float(np.max(record / dt)))
     if not most <= MAX_STEPS_PER_WINDOW:
         raise InputError(
@@ -153,3 +150,37 @@ def step_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
     n_record = (2 * np.ceil(record / (2 * dt) - 1e-9)).astype(np.int64)
     dt_record = record / n_record
     return n_settle, dt_settle, n_record, dt_record
+
+
+def member_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
+    """Per-speed windows and steps of each member, by its own step rule (NumPy,
+    before compiling): a member's steps depend on its own ``lam``, ``Nb``, ``r_i``,
+    ``r_o`` and on nothing else in its batch.
+
+    ``speeds`` (rad/s) of shape ``(speeds,)``; the parameters scalars or arrays over
+    members. Returns ``(n_settle, dt_settle, n_record, dt_record)`` of shape
+    ``(speeds, members)``: step counts (int) and step sizes (s).
+    """
+    speeds = np.asarray(speeds, dtype=np.float64)[:, None]
+    lam, Nb = np.atleast_1d(lam)[None, :], np.atleast_1d(Nb)[None, :]
+    r_i, r_o = np.atleast_1d(r_i)[None, :], np.atleast_1d(r_o)[None, :]
+    fastest = _fastest_frequency(speeds, lam, Nb, r_i, r_o)
+    dt = np.minimum(config.max_dt, 2 * np.pi / (config.steps_per_period * fastest))
+    return _windows(config, np.broadcast_to(speeds, dt.shape), dt)
+
+
+def step_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
+    """Per-speed windows and steps common to a batch: the finest of its members'
+    steps (the engine's rule before each member had its own, :func:`member_schedule`;
+    the same for members that share ``lam``, ``Nb``, ``r_i``, ``r_o``, as in the
+    benchmarks' baselines).
+
+    Returns ``(n_settle, dt_settle, n_record, dt_record)`` arrays over speeds:
+    step counts (int) and step sizes (s).
+    """
+    speeds = np.asarray(speeds, dtype=np.float64)
+    lam, Nb = np.atleast_1d(lam)[None, :], np.atleast_1d(Nb)[None, :]
+    r_i, r_o = np.atleast_1d(r_i)[None, :], np.atleast_1d(r_o)[None, :]
+    fastest = np.max(_fastest_frequency(speeds[:, None], lam, Nb, r_i, r_o), axis=1)
+    dt = np.minimum(config.max_dt, 2 * np.pi / (config.steps_per_period * fastest))
+    return _windows(config, speeds, dt)

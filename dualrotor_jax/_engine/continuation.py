@@ -12,9 +12,9 @@ inside a window is counted in steps (``tau = t / dt``), so that the step count i
 exact (``t1 = n`` and ``dt0 = 1`` are exact in floating point, where summing a
 decimal ``dt`` thousands of times would drift from ``t1`` and add a sliver step).
 
-Members last. Every member of a batch shares the speed grid and the step (the
-schedule is common to the batch), so a batch is integrated as *one* ODE whose
-state has shape ``(29, *batch)``: each state component is a contiguous row over
+Members last. Every member of a batch shares the speed grid, and each takes its own
+steps (its own step rule, ``_engine/schedule.py``): a batch is integrated as *one*
+ODE whose state has shape ``(29, *batch)``: each state component is a contiguous row over
 the members, and every operation of Eqs. (1)-(3) is a vector operation across
 them. The same functions integrate one member (``batch = ()``). This layout is
 the package's main performance decision: ``vmap`` of a one-member solve puts the
@@ -22,12 +22,15 @@ member axis first inside diffrax's loop (state ``(batch, 29)``), and measured
 1.3-1.6x slower on CPU from 64 members on (``benchmarks/README.md``); below 8
 members the sweep still vmaps (``_sweep.MEMBERS_LAST_FROM``). Members stay
 independent: no operation mixes them (checked bitwise across shard sizes in
-``tests/test_sweep.py``).
+``tests/test_sweep.py``). Where members' step counts differ, a window runs to the
+largest and a member whose own steps are done is held (:class:`RK4`'s ``until``):
+its steps are those it takes alone.
 """
 
 from __future__ import annotations
 
 import diffrax
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 
@@ -125,12 +128,18 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
     steps, ``tau = t / dt``) from ``y0``; the diffrax solution (default: the end
     state only). Shared by the sweep and by the operating-point analysis.
     ``solver``: :class:`RK4` by default (the record window's order tracking passes
-    a :class:`TallyRK4`)."""
+    a :class:`TallyRK4`). ``n_steps`` and ``dt`` may be arrays over members (members
+    last): the window then runs to the largest count, each member held after its own
+    (the solver's ``until``)."""
+    solver = RK4() if solver is None else solver
+    per_member = jnp.ndim(n_steps) > 0
+    if per_member:
+        solver = eqx.tree_at(lambda s: s.until, solver, n_steps, is_leaf=lambda x: x is None)
     return diffrax.diffeqsolve(
         diffrax.ODETerm(field),
-        RK4() if solver is None else solver,
-        t0=jnp.zeros_like(dt),
-        t1=n_steps,
+        solver,
+        t0=jnp.zeros((), jnp.result_type(dt)) if per_member else jnp.zeros_like(dt),
+        t1=jnp.max(n_steps) if per_member else n_steps,
         dt0=None,  # steps of 1 (UnitSteps): no traced dt0, whose check is a host callback
         y0=y0,
         args=(case, dt),
@@ -143,9 +152,14 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
 
 
 def _window(field, y0, n_steps, dt, case, solver=None):
+    """``(end state, steps, failed)``; steps per member (its own count, or fewer where
+    the window failed)."""
     sol = solve_window(field, y0, n_steps, dt, case, solver=solver)
     failed = sol.result != diffrax.RESULTS.successful
-    return jax.tree.map(lambda ys: ys[-1], sol.ys), sol.stats["num_steps"], failed
+    steps = sol.stats["num_steps"]
+    if jnp.ndim(n_steps) > 0:
+        steps = jnp.minimum(steps, n_steps.astype(steps.dtype))
+    return jax.tree.map(lambda ys: ys[-1], sol.ys), steps, failed
 
 
 def _record_window(y, zeros, n_half, dt_record, case, orders):
@@ -216,7 +230,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
             return (y, phase, integrals + part), (steps, fail, _window_statistics(part[:_N_INTEGRALS], T_half)[2])
 
         (y, phase, integrals), (steps, fails, halves) = jax.lax.scan(record_half, (y, phase, zeros), None, length=2)
-        steps_r, fail_r = jnp.sum(steps), jnp.any(fails)
+        steps_r, fail_r = jnp.sum(steps, axis=0), jnp.any(fails)
         amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b = _window_statistics(integrals[:_N_INTEGRALS], 2 * T_half)
         variation = jnp.where(dynamic_load > 0, jnp.abs(halves[0] - halves[1]) / jnp.where(dynamic_load > 0, dynamic_load, 1.0), 0.0)
 
@@ -282,7 +296,8 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, o
         One member (scalar leaves) or a batch (leaves of shape ``(members,)``).
     schedule : tuple of arrays over speeds
         ``(omega1 [rad/s], n_settle, dt_settle [s], n_record, dt_record [s])`` in
-        increasing speed order, common to the batch; step counts as floats.
+        increasing speed order; the windows per member (shape ``(speeds, *batch)``),
+        step counts as floats.
     n_max : int (static)
         Roller padding, at least the batch's largest ``Nb``.
     amplitude_bound : float (static)

@@ -17,6 +17,7 @@ from typing import ClassVar
 
 import equinox as eqx
 import jax
+import jax.numpy as jnp
 from diffrax import RESULTS, AbstractSolver, AbstractTerm, LocalLinearInterpolation
 
 __all__ = ["RK4", "TallyRK4"]
@@ -31,7 +32,16 @@ def _axpy(y, *terms):
 
 
 class RK4(AbstractSolver):
-    """Classical 4th-order Runge-Kutta method (4 stages, fixed step only)."""
+    """Classical 4th-order Runge-Kutta method (4 stages, fixed step only).
+
+    ``until`` (optional; members last, shape ``(*batch,)``): each member's own step
+    count. A window of a batch then runs to the largest; a member's step from
+    ``t0 >= until`` leaves its state as it is (a select, so its steps before are
+    exactly those it would take alone), so that members of one batch can take
+    different numbers of steps of different sizes.
+    """
+
+    until: jax.Array | None = None
 
     term_structure: ClassVar = AbstractTerm
     interpolation_cls: ClassVar[Callable[..., LocalLinearInterpolation]] = LocalLinearInterpolation
@@ -54,9 +64,16 @@ class RK4(AbstractSolver):
         k4 = terms.vf_prod(t1, _axpy(y0, (1.0, k3)), args, h)
         return _axpy(y0, (1 / 6, k1), (1 / 3, k2), (1 / 3, k3), (1 / 6, k4)), k1
 
+    def _held(self, t0, y1, y0):
+        """``y1``, except where a member's own steps are done (``t0 >= until``)."""
+        if self.until is None:
+            return y1
+        return jax.tree.map(lambda a, b: jnp.where(t0 < self.until, a, b), y1, y0)
+
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         del solver_state, made_jump
         y1, _ = self._stages(terms, t0, t1, y0, args)
+        y1 = self._held(t0, y1, y0)
         return y1, None, dict(y0=y0, y1=y1), None, RESULTS.successful
 
     def func(self, terms, t0, y0, args):
@@ -71,11 +88,11 @@ class TallyRK4(RK4):
     tracking of the record window); ``y`` is integrated exactly as by :class:`RK4`.
     """
 
-    tally_rate: Callable = eqx.field(static=True)
+    tally_rate: Callable = eqx.field(static=True, default=None)
 
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         del solver_state, made_jump
         y, tally = y0
         y1, k1 = self._stages(terms, t0, t1, y, args)
-        out = (y1, tally + self.tally_rate(t0, y, k1, args))
+        out = self._held(t0, (y1, tally + self.tally_rate(t0, y, k1, args)), y0)
         return out, None, dict(y0=y0, y1=out), None, RESULTS.successful

@@ -1,7 +1,8 @@
 """Checks and the step schedule of a batch, before anything is compiled.
 
-A batch shares its speed grid and its step (docs/model.md section 3), so the schedule is
-computed once, in NumPy, from the validated speeds and the whole batch's parameters;
+A batch shares its speed grid; each member steps by its own rule (docs/model.md
+section 3), so that its result does not depend on the batch it is in. The schedule is
+computed once, in NumPy, from the validated speeds and the members' parameters;
 :func:`check_physics` refuses points the model cannot integrate.
 """
 
@@ -13,9 +14,9 @@ from .._params.errors import InputError
 from .._params.groups import Params
 from .._params.units import ANGULAR_SPEED_HELP, angular_speed
 from .._physics.trig import MAX_ARGUMENT
-from .config import SweepConfig, step_schedule
+from .config import SweepConfig, member_schedule
 
-__all__ = ["MAX_SPEEDS", "check_speeds", "check_physics", "make_schedule"]
+__all__ = ["MAX_SPEEDS", "check_speeds", "check_physics", "make_schedule", "take_schedule", "WINDOWS"]
 
 
 #: Most LP speeds one sweep or study may have (a sanity bound: each speed is a settle
@@ -77,11 +78,14 @@ def check_physics(batch: Params) -> None:
 
 
 def make_schedule(batch: Params, speeds: np.ndarray, config: SweepConfig) -> dict:
-    """The per-speed windows and step common to every member of ``batch``; windows
-    beyond the phase range, then windows of too many steps, are refused first."""
+    """The per-speed windows and steps of every member of ``batch``, each by its own
+    step rule (:func:`~dualrotor_jax._engine.config.member_schedule`): ``speeds``
+    (rad/s) over speeds, ``n_settle``, ``dt_settle`` (s), ``n_record``, ``dt_record``
+    (s) of shape ``(speeds, members)``. Windows beyond the phase range, then windows of
+    too many steps, are refused first."""
     record_s = config.record_revolutions * 2 * np.pi / np.asarray(speeds)
     _check_phase_range(batch, speeds, config.settle_time, 0.5 * record_s)
-    n_settle, dt_settle, n_record, dt_record = step_schedule(
+    n_settle, dt_settle, n_record, dt_record = member_schedule(
         config, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o
     )
     return {
@@ -91,6 +95,19 @@ def make_schedule(batch: Params, speeds: np.ndarray, config: SweepConfig) -> dic
         "n_record": n_record,
         "dt_record": dt_record,
     }
+
+
+#: The per-member entries of a schedule (arrays ``(speeds, members)``).
+WINDOWS = ("n_settle", "dt_settle", "n_record", "dt_record")
+
+
+def take_schedule(schedule: dict, members, size: int | None = None) -> dict:
+    """The schedule of the ``members`` (indices) of a batch, padded to ``size`` members
+    by repeating the last one's windows (as :func:`~dualrotor_jax._params.batch.pad_batch`
+    pads the parameters)."""
+    idx = list(members)
+    idx += idx[-1:] * ((len(idx) if size is None else size) - len(idx))
+    return {"speeds": schedule["speeds"], **{k: np.asarray(schedule[k])[:, idx] for k in WINDOWS}}
 
 
 def _check_phase_range(batch: Params, speeds, settle_s, half_record_s) -> None:

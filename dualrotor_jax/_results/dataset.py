@@ -123,15 +123,21 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
         if name in out:  # (member, direction, speed, order) -> order before direction
             data_vars[name] = (("member", "order", "direction", "speed"), np.moveaxis(out[name], -1, 1).astype(np.float64))
     steps = out["num_steps"].astype(np.int64)
-    expected = (sched["n_settle"] + sched["n_record"]).astype(np.int64)
+    n = batch.batch_shape[0]
+    # each member's own windows, (speeds, members) -> (members, speeds)
+    expected, dt_settle, dt_record = (
+        np.broadcast_to(np.asarray(a).reshape(np.shape(a)[0], -1), (np.shape(a)[0], n)).T
+        for a in ((sched["n_settle"] + sched["n_record"]).astype(np.int64), sched["dt_settle"], sched["dt_record"])
+    )
     ok = out["status"] == 0
-    if np.any(steps[ok] != np.broadcast_to(expected, steps.shape)[ok]):
+    if np.any(steps[ok] != np.broadcast_to(expected[:, None, :], steps.shape)[ok]):
         raise RuntimeError("internal: diffrax took a different number of steps than scheduled")
     if "end_state" in out:
         data_vars["end_state"] = (dims + ("state",), out["end_state"].astype(np.float64))
-    data_vars["steps_per_speed"] = (("speed",), expected)
-    data_vars["dt_settle"] = (("speed",), sched["dt_settle"])
-    data_vars["dt_record"] = (("speed",), sched["dt_record"])
+    # per member (its own step rule); a single sweep's over speeds only
+    data_vars["steps_per_speed"] = (("member", "speed"), np.ascontiguousarray(expected))
+    data_vars["dt_settle"] = (("member", "speed"), np.ascontiguousarray(dt_settle, np.float64))
+    data_vars["dt_record"] = (("member", "speed"), np.ascontiguousarray(dt_record, np.float64))
     coords = {
         "speed": ("speed", np.asarray(sched["speeds"], dtype=np.float64)),
         "direction": ("direction", np.array(["up", "down"])),
@@ -140,7 +146,6 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
         coords["order"] = ("order", np.array([order_label(o) for o in orders]))
         coords["order_p"] = ("order", np.array([o[0] for o in orders], dtype=np.int64))
         coords["order_q"] = ("order", np.array([o[1] for o in orders], dtype=np.int64))
-    n = batch.batch_shape[0]
     coords["member"] = ("member", np.arange(n))
     for gname in ("rotor", "bearing", "operating", "thermal"):
         group = getattr(batch, gname)

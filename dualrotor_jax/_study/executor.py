@@ -6,8 +6,7 @@ shape) and reuses it for every later chunk; results come back in any order and a
 placed in grid order, and each one is written to the study's checkpoint as it
 arrives, so ``--resume`` works whichever executor ran the interrupted part. Dask
 retries the chunks of a worker that dies. Since every chunk has the same shape and
-the same step schedule, results are bitwise identical to a single-process run with
-the same ``chunk_size``.
+every member its own steps, results are bitwise identical to a single-process run.
 """
 
 from __future__ import annotations

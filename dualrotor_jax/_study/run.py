@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from .._engine.config import SweepConfig
-from .._engine.schedule import check_physics, make_schedule
+from .._engine.schedule import check_physics, make_schedule, take_schedule
 from .._engine.x64 import float64
 from .._params.batch import pad_batch, take_members
 from .._params.groups import Params
@@ -61,8 +61,9 @@ def _chunk_tasks(members: Params, schedule: dict, config: SweepConfig, size: int
         if done is not None:
             stored[index] = done
         else:
-            chunk = take_members(members, list(range(start, min(start + size, n))))
-            tasks[index] = (pad_batch(chunk, size), schedule, config, n_max)
+            indices = list(range(start, min(start + size, n)))
+            chunk = take_members(members, indices)
+            tasks[index] = (pad_batch(chunk, size), take_schedule(schedule, indices, size), config, n_max)
     return stored, tasks
 
 
@@ -78,8 +79,8 @@ def integrate_members(
 ) -> xr.Dataset:
     """Dynamics of a batch of members, chunked: a sweep dataset with a ``member`` dim.
 
-    All chunks share one step schedule (that of the whole batch) and one roller
-    padding, hence one compiled program; the last chunk is padded with copies of its
+    Each member steps by its own rule (its chunk's companions change none of its
+    steps); all chunks share one roller padding, hence one compiled program; the last chunk is padded with copies of its
     last member, which are dropped. With a
     :class:`~dualrotor_jax._results.checkpoint.Checkpoint`, chunks it already holds
     are taken from it and every new chunk is written to it as soon as it is done.

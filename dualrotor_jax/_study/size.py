@@ -107,7 +107,8 @@ class RuntimeEstimate:
 
 def _envelope(base: Params, axes: Sequence[StudyAxis]) -> Params:
     """The base, each dynamic axis at its extremes, and all axes at their largest
-    magnitude at once: the members that set the study's common step."""
+    magnitude at once: the members with the finest steps (each member steps by its
+    own rule; a chunk runs to its members' largest step count)."""
     dynamic = [a for a in axes if not a.thermal_only]
     points = [{}] + [{a.name: v} for a in dynamic for v in (min(a.values), max(a.values))]
     points.append({a.name: max(a.values, key=abs) for a in dynamic})
@@ -127,7 +128,8 @@ def runtime_estimate(study) -> RuntimeEstimate:
     members, _ = member_counts(study.mode, study.axes)
     speeds, chunk_size = study.speeds, study.chunk_size
     schedule = make_schedule(_envelope(study.base, study.axes), speeds, study.config)
-    steps = (schedule["n_settle"] + schedule["n_record"]).astype(np.float64)
+    # a chunk's window runs to its members' largest step count: the envelope's, per speed
+    steps = np.max((schedule["n_settle"] + schedule["n_record"]).astype(np.float64), axis=1)
     size = min(chunk_size, members)
     padded = -(-members // size) * size
     member_steps = padded * 2 * float(np.sum(steps))

@@ -25,7 +25,7 @@ __all__ = ["sweep"]
 @float64
 def sweep(
     params, speeds, *, config: SweepConfig | None = None, thermal: bool = True, threads: int | None = None,
-    progress: bool = False,
+    progress: bool = False, batch_invariant: bool = True,
 ) -> xr.Dataset:
     """Run-up over ``speeds``, then run-down from the run-up's end state.
 
@@ -47,6 +47,13 @@ def sweep(
     progress : bool
         Progress bars on stderr: the compile, then every speed of the run-up and
         run-down with an ETA from the integration alone (default off).
+    batch_invariant : bool
+        Every member steps by its own rule and its arithmetic does not depend on the
+        batch it is in, so a point's result is bitwise that of the same point in any
+        other sweep or study. A single parameter set is therefore integrated beside
+        a copy of itself (about 1.35x the time of one alone); ``False`` integrates it
+        alone, faster, to rounding (~1e-12 relative at regular points) of that
+        result. Larger batches are batch-invariant either way.
 
     Returns
     -------
@@ -67,9 +74,10 @@ def sweep(
     check_physics(batch)
     schedule = make_schedule(batch, speeds, config)
     with StudyProgress(1, 2 * speeds.size, enabled=progress, desc="sweep", members=batch.batch_shape[0]) as bar:
-        out = integrate_batch(batch, schedule, config, threads=threads)
+        out = integrate_batch(batch, schedule, config, threads=threads, batch_invariant=bool(batch_invariant))
         bar.update(1)
     ds = sweep_dataset(out, schedule, batch, config, batched=batched)
+    ds.attrs["batch_invariant"] = "true" if batch_invariant or batch.batch_shape[0] > 1 else "false"
     if thermal:
         params = batch if batched else take_members(batch, 0)
         ds = thermal_dataset(ds, params, params.thermal)

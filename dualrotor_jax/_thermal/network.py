@@ -16,7 +16,7 @@ Eq. (7a)-(7f), reads (docs/model.md section 5; the paper's Appendix matrix is ga
 Heat leaves only through the seats, so ``G_LP (T_LP - T_inf) + G_HP (T_HP - T_inf) =
 Q_r + Q_i + Q_o``. ``-A`` is symmetric positive definite whenever every ``G > 0``.
 
-Two solvers: a direct one (``jnp.linalg.solve``, the default) and the paper's
+Two solvers: a direct one (Gaussian elimination, the default) and the paper's
 Gauss-Seidel iteration (section 4.2: stop when ``max |T^(n) - T^(n-1)| <= 1e-12``),
 which reports per point whether it converged within its iteration cap. Both are
 vectorised over any batch shape (leading axes).
@@ -98,7 +98,13 @@ def network_system(resistances, Q_r, Q_i, Q_o, T_inf):
 
 
 def solve_direct(A, B):
-    """``T = A^-1 B`` by LU (``jnp.linalg.solve``), batched over leading axes.
+    """``T = A^-1 B`` by Gaussian elimination, batched over leading axes.
+
+    Written out node by node, so that every operation is elementwise over the batch:
+    a point's temperatures are then bitwise the same whatever the batch it is solved
+    in (a batched LAPACK LU rounds differently for different batch sizes). No
+    pivoting is needed: ``-A`` is symmetric positive definite (module docstring),
+    for which elimination in the natural order is stable and never meets a zero pivot.
 
     Two nodes, unit conductances, 1 W into node 0, node 1 tied to 0 degC through
     1 K/W: T = (2, 1).
@@ -106,15 +112,30 @@ def solve_direct(A, B):
     >>> solve_direct(jnp.array([[-1.0, 1.0], [1.0, -2.0]]), jnp.array([-1.0, 0.0])).tolist()
     [2.0, 1.0]
     """
-    return jnp.linalg.solve(A, B[..., None])[..., 0]
+    n = A.shape[-1]
+    a = [[A[..., i, j] for j in range(n)] for i in range(n)]
+    b = [B[..., i] for i in range(n)]
+    for k in range(n):  # forward elimination
+        for i in range(k + 1, n):
+            f = a[i][k] / a[k][k]
+            for j in range(k + 1, n):
+                a[i][j] = a[i][j] - f * a[k][j]
+            b[i] = b[i] - f * b[k]
+    x = [None] * n
+    for i in reversed(range(n)):  # back substitution
+        total = b[i]
+        for j in range(i + 1, n):
+            total = total - a[i][j] * x[j]
+        x[i] = total / a[i][i]
+    return jnp.stack(x, axis=-1)
 
 
 def gauss_seidel(A, B, *, tolerance=GS_TOLERANCE, max_iterations=GS_MAX_ITERATIONS, T0=None):
     """Solve ``A T = B`` by Gauss-Seidel, as the paper does (section 4.2).
 
     Each sweep updates the nodes in order with the newest values; a point stops
-    counting once ``max_k |T_k^(n) - T_k^(n-1)| <= tolerance`` (K). The loop runs
-    until every point has stopped or ``max_iterations`` sweeps are done.
+    (keeps its temperatures) once ``max_k |T_k^(n) - T_k^(n-1)| <= tolerance`` (K).
+    The loop runs until every point has stopped or ``max_iterations`` sweeps are done.
 
     Parameters
     ----------
@@ -164,8 +185,10 @@ def gauss_seidel(A, B, *, tolerance=GS_TOLERANCE, max_iterations=GS_MAX_ITERATIO
 
     def body(state):
         it, T, change, count = state
-        T_new = sweep(T)
         active = running(change)
+        # a point that has stopped keeps its temperatures: each point's result is then
+        # its own iteration's, whatever the other points of its batch need
+        T_new = jnp.where(active[..., None], sweep(T), T)
         change = jnp.where(active, jnp.max(jnp.abs(T_new - T), axis=-1), change)
         return it + 1, T_new, change, count + active.astype(count.dtype)
 

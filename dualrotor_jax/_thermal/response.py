@@ -159,6 +159,28 @@ def _thermal_core(F_b, n_b, omega_1, lam, bearing, thermal, *, method, tolerance
     return out, bits, converged
 
 
+#: Points (speed, direction, grid point) per block of the thermal evaluation.
+THERMAL_BLOCK = 256
+
+
+@functools.partial(jax.jit, static_argnames=("method", "tolerance", "max_iterations", "options"))
+def _thermal_blocks(inputs, **static):
+    """:func:`_thermal_core` over blocks of :data:`THERMAL_BLOCK` points (leaves of
+    shape ``(blocks, THERMAL_BLOCK)``), one block after another: every point is
+    evaluated by the same code on the same shape whatever the size of its result,
+    so its temperatures are bitwise the same in a sweep and in any study (an
+    elementwise program over a whole result would put some points in scalar
+    remainder loops, which round differently)."""
+    return jax.lax.map(lambda block: _thermal_core(*block, **static), inputs)
+
+
+def _blocked(leaf, shape, size: int) -> np.ndarray:
+    """``leaf`` broadcast to ``shape``, flattened, padded (repeating its last point)
+    to ``size`` points and split into blocks."""
+    flat = np.broadcast_to(np.asarray(leaf), shape).reshape(-1)
+    return np.pad(flat, (0, size - flat.size), mode="edge").reshape(-1, THERMAL_BLOCK)
+
+
 def _resolve_thermal(params: Params, thermal_params, overrides) -> ThermalParams:
     tp = params.thermal if thermal_params is None else thermal_params
     if not isinstance(tp, ThermalParams):
@@ -262,15 +284,21 @@ def thermal_dataset(
     like = ds["dynamic_load"]
     dims = like.dims
     align = functools.partial(_along_member, like=like)
-    values, bits, converged = _thermal_core(
+    inputs = (
         like.values.astype(np.float64),
         ds["stressed_rollers"].transpose(*dims).values.astype(np.float64),
         ds["speed"].broadcast_like(like).transpose(*dims).values.astype(np.float64),
         align(params.operating.lam),
         jax.tree.map(align, params.bearing),
         jax.tree.map(align, thermal),
-        method=method, tolerance=float(tolerance), max_iterations=int(max_iterations), options=options,
     )
+    size = -(-like.size // THERMAL_BLOCK) * THERMAL_BLOCK
+    blocks = jax.tree.map(lambda x: _blocked(x, like.shape, size), inputs)
+    out_blocks = _thermal_blocks(
+        blocks, method=method, tolerance=float(tolerance), max_iterations=int(max_iterations), options=options,
+    )
+    values, bits, converged = jax.tree.map(lambda x: np.asarray(x).reshape(-1)[: like.size].reshape(like.shape),
+                                           out_blocks)
     out = ds.copy(deep=False)
     out.attrs = dict(ds.attrs)
     for name, value in values.items():

@@ -71,7 +71,8 @@ def _continuation_schedule(params: Params, speeds: np.ndarray, config: SweepConf
     batch, _ = as_batch(params)
     check_physics(batch)
     sched = make_schedule(batch, speeds, config)
-    n_settle, dt_settle, n_record, dt_record = (sched[k] for k in ("n_settle", "dt_settle", "n_record", "dt_record"))
+    # one parameter set: its own windows, (speeds, 1) -> over speeds
+    n_settle, dt_settle, n_record, dt_record = (sched[k][:, 0] for k in ("n_settle", "dt_settle", "n_record", "dt_record"))
     return speeds, n_settle.astype(np.float64), dt_settle, n_record.astype(np.float64), dt_record
 
 
