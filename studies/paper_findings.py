@@ -70,6 +70,29 @@ def _span(values) -> float:
     return float(v.max() - v.min()) if v.size else math.nan
 
 
+#: The bearing axes of Figs. 15-17: ``{axis: (figure, display scale, unit, sign of the
+#: paper's jump-frequency trend)}``; the intervals go the other way.
+BEARING_AXES = {"delta0": (15, 1e6, "µm", -1), "Kb": (16, 1e-8, "e8", +1), "Nb": (17, 1, "", +1)}
+
+
+def parameter_row(refined, axis: str) -> dict:
+    """The row of one bearing axis (``delta0``, ``Kb`` or ``Nb``; Figs. 15-17) from its
+    refined jumps ``refined[axis]``: jump frequencies and interval widths of both regions."""
+    fig, scale, unit, sign = BEARING_AXES[axis]
+    r = refined[axis]
+    x = ", ".join(f"{v * scale:g}" for v in r[axis].values)
+    parts, verdict = [], []
+    for region in ("A", "B"):
+        w_text, w, wu = _row(r, axis, region, "omega_up", 1)
+        b_text, b, bu = _row(r, axis, region, "bistable_width", 1)
+        parts.append(f"{region}: ω_up {w_text}, width {b_text}")
+        verdict.append(f"{region} frequency {trend(w, wu, sign)}, interval {trend(b, bu, -sign)}")
+    what = "widens the intervals and lowers the jump frequencies; no jumps at 3 µm" if axis == "delta0" else \
+        "raises the jump frequencies and narrows the intervals"
+    return {"finding": f"{axis} ↑ {what} (Fig. {fig})", "engine": f"{'; '.join(parts)} rad/s for {axis} = {x} {unit}".strip(),
+            "holds": "; ".join(verdict)}
+
+
 def findings(tree, refined) -> list[dict]:
     rows = []
     e1 = json.loads(tree.attrs["parameters"])["e1"]["value"]  # the base point: the defaults
@@ -110,19 +133,8 @@ def findings(tree, refined) -> list[dict]:
                      "holds": f"frequency {trend(w, wu, +1)}, amplitude {trend(a, [0] * len(a), +1)}, narrower {trend(b, bu, -1)}; "
                               f"{other} still: {'yes' if _span(o) < 0.2 * _span(w) else 'no'} "
                               f"({other} moves {_span(o):.1f}, {region} {_span(w):.1f} rad/s)"})
-    for axis, fig, scale, unit, sign in (("delta0", 15, 1e6, "µm", -1), ("Kb", 16, 1e-8, "e8", +1), ("Nb", 17, 1, "", +1)):
-        r = refined[axis]
-        x = ", ".join(f"{v * scale:g}" for v in r[axis].values)
-        parts, verdict = [], []
-        for region in ("A", "B"):
-            w_text, w, wu = _row(r, axis, region, "omega_up", 1)
-            b_text, b, bu = _row(r, axis, region, "bistable_width", 1)
-            parts.append(f"{region}: ω_up {w_text}, width {b_text}")
-            verdict.append(f"{region} frequency {trend(w, wu, sign)}, interval {trend(b, bu, -sign)}")
-        what = "widens the intervals and lowers the jump frequencies; no jumps at 3 µm" if axis == "delta0" else \
-            "raises the jump frequencies and narrows the intervals"
-        rows.append({"finding": f"{axis} ↑ {what} (Fig. {fig})", "engine": f"{'; '.join(parts)} rad/s for {axis} = {x} {unit}".strip(),
-                     "holds": "; ".join(verdict)})
+    for axis in ("delta0", "Kb", "Nb"):
+        rows.append(parameter_row(refined, axis))
     moved = []
     for axis in ("nu", "T_inf"):
         ds = tree[axis].to_dataset()
