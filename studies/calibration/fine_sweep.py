@@ -3,7 +3,7 @@ refinement): does the bi-stable width of the calibration search depend on how th
 jump speeds were found? docs/calibration.md, "The run-down jump is path-dependent".
 
     .venv/bin/python studies/calibration/fine_sweep.py [--step 1] [--candidates baseline "k1 x1.25"]
-        [-o studies/calibration/fine_sweep.json]
+        [--design combo.json] [--regions A B] [-o studies/calibration/fine_sweep.json]
 
 Per candidate of ``search.py``'s design and Nb = 12, 16, 20, 24: one batched
 ``dj.sweep`` over 630-720 rad/s (loop A) and one over 780-960 rad/s (loop B), both in
@@ -36,13 +36,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--step", type=float, default=1.0)
     parser.add_argument("--candidates", nargs="*", default=["baseline", "k1 x1.25"])
+    parser.add_argument("--design", help="also take candidates from this JSON file of combinations (search.combo_design)")
+    parser.add_argument("--regions", nargs="*", default=list(WINDOWS), help="loops to sweep (A, B)")
     parser.add_argument("-o", "--output", default=str(HERE / "fine_sweep.json"))
     args = parser.parse_args(argv)
-    design = dict([("baseline", {})] + search.oat_design())
+    design = dict([("baseline", {})] + search.oat_design() + (search.combo_design(args.design) if args.design else []))
     cands = [(c, design[c]) for c in args.candidates]
     members = [dj.default_params(**o, Nb=nb) for _, o in cands for nb in search.NB]
     out = {"step": args.step, "Nb": list(search.NB), "candidates": {c: {} for c, _ in cands}}
-    for region, (lo, hi) in WINDOWS.items():
+    for region in args.regions:
+        lo, hi = WINDOWS[region]
         t = time.time()
         ds = dj.sweep(members, np.arange(lo, hi + 0.5 * args.step, args.step))
         with warnings.catch_warnings():
