@@ -3,6 +3,7 @@ findings and the loop positions (issue #17 item 3; docs/calibration.md).
 
     .venv/bin/python studies/calibration/score.py candidate.json [--mode screen|full]
         [-o score.json] [--keep result.h5]
+    .venv/bin/python studies/calibration/score.py candidate.json --mode full --result paper.h5 --refined refined.h5
 
 A candidate is a JSON or TOML table of overrides of the calibrated rotor parameters
 (:data:`CALIBRATED`), SI numbers: ``{"c3": 450.0, "k3": 1.2e7}``; ``{}`` is the
@@ -263,10 +264,18 @@ def main(argv=None) -> int:
     parser.add_argument("--mode", choices=("screen", "full", "bounds"), default="screen")
     parser.add_argument("-o", "--output", help="write the score as JSON here (default: stdout)")
     parser.add_argument("--keep", help="also save the study result here (.h5)")
+    parser.add_argument("--result", help="--mode full: score this paper-study result instead of running it")
+    parser.add_argument("--refined", help="with --result: its refined jumps (read if it exists, else computed)")
     args = parser.parse_args(argv)
     overrides = read_candidate(args.candidate)
-    result = {"overrides": overrides, "bounds": check_bounds(overrides)} if args.mode == "bounds" else \
-        score(overrides, args.mode, keep=args.keep)
+    if args.result:
+        tree = dj.load(args.result)
+        refined = dj.load(args.refined) if args.refined and pathlib.Path(args.refined).exists() else _refine(tree)
+        result = {"overrides": overrides, "mode": "full", "result": args.result, "bounds": check_bounds(overrides),
+                  **score_full(tree, _nodes(refined))}
+    else:
+        result = {"overrides": overrides, "bounds": check_bounds(overrides)} if args.mode == "bounds" else \
+            score(overrides, args.mode, keep=args.keep)
     text = json.dumps(result, indent=1, default=str)
     if args.output:
         pathlib.Path(args.output).write_text(text)
