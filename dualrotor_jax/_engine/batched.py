@@ -101,6 +101,12 @@ MIN_SHARD_MEMBERS = 16
 #: result would depend on its shard's size.
 CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512, "xla_cpu_experimental_ynn_fusion_type": ""}
 
+#: The options of ``batch_invariant=False``: XLA's default YNNPACK fusions, 1.38x the
+#: throughput of :data:`CPU_COMPILER_OPTIONS` on a 512-member shard (8.2e5 against
+#: 1.13e6 member-steps/s, one thread, ``benchmarks/experiments/batch_rounding.py``),
+#: at the price of results that round differently by shard size.
+FAST_CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512}
+
 _COMPILED: dict = {}
 
 #: Members per thread below which a batch is not split (the step is then too small
@@ -137,7 +143,8 @@ def default_threads() -> int:
     return n
 
 
-def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str, orders: tuple = ()):
+def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str, orders: tuple = (),
+                       batch_invariant: bool = True):
     """``(start, sweep)``: the compiled start-state and batched-sweep programs for a
     shard's shape, compiled once per shape (and backend) and shared by the threads;
     the sweep with per-speed progress callbacks where a reporter is installed
@@ -150,10 +157,10 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
         n_max,
         backend,
     )
-    key = shape + (tuple(np.shape(x) for x in sched), amplitude_bound, layout, reports, orders)
+    key = shape + (tuple(np.shape(x) for x in sched), amplitude_bound, layout, reports, orders, batch_invariant)
     start, sweep = _COMPILED.get(shape), _COMPILED.get(key)
     if start is None or sweep is None:
-        options = CPU_COMPILER_OPTIONS if backend == "cpu" else None
+        options = (CPU_COMPILER_OPTIONS if batch_invariant else FAST_CPU_COMPILER_OPTIONS) if backend == "cpu" else None
         start_fn = jax.jit(_start_program, static_argnames=("n_max",), compiler_options=options)
         sweep_fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout", "reports", "orders"),
                            compiler_options=options)
@@ -219,8 +226,10 @@ def integrate_batch(
     its size, split, layout and the member's companions and their steps (tested).
 
     ``batch_invariant`` (default True): a lone member is integrated beside a copy of
-    itself (vmap of 2; 1.35x the time of one), because a vmap of one member rounds
-    differently (about 1e-12); ``False`` takes the faster lone path. ``layout``
+    itself (vmap of 2; 1.56x the time of one), because a vmap of one member rounds
+    differently (about 1e-12), and XLA's YNNPACK fusions are off (0.73x the throughput
+    of a 512-member shard). ``False`` takes the faster lone path and YNNPACK, with
+    results that agree with the invariant ones to rounding only. ``layout``
     (``"vmap"`` or ``"members-last"``) and ``min_members_per_thread`` are private
     seams for the tests.
 
@@ -251,7 +260,8 @@ def integrate_batch(
     )
     shards = _shards(batch, sched, shard_size(size, n, layout, batch_invariant))
     orders = tracked_orders(config.orders) if orders is None else tuple(orders)
-    start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), layout, orders)
+    start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), layout, orders,
+                                      batch_invariant)
     with progress.chunk_weight(size if layout == "vmap" else len(shards)):  # the padding copy is no member
         outs = _execute(start, sweep, shards, threads)
     return {

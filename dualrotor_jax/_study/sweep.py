@@ -51,9 +51,11 @@ def sweep(
         Every member steps by its own rule and its arithmetic does not depend on the
         batch it is in, so a point's result is bitwise that of the same point in any
         other sweep or study. A single parameter set is therefore integrated beside
-        a copy of itself (about 1.35x the time of one alone); ``False`` integrates it
-        alone, faster, to rounding (~1e-12 relative at regular points) of that
-        result. Larger batches are batch-invariant either way.
+        a copy of itself (about 1.56x the time of one alone), and large batches
+        without XLA's YNNPACK fusions (0.73x the throughput at 512 members).
+        ``False`` takes the faster programs, whose results agree with the invariant
+        ones to rounding (~1e-14 to 1e-12 relative at regular points, more where the
+        bearing rattles) but depend on the batch.
 
     Returns
     -------
@@ -77,7 +79,7 @@ def sweep(
         out = integrate_batch(batch, schedule, config, threads=threads, batch_invariant=bool(batch_invariant))
         bar.update(1)
     ds = sweep_dataset(out, schedule, batch, config, batched=batched)
-    ds.attrs["batch_invariant"] = "true" if batch_invariant or batch.batch_shape[0] > 1 else "false"
+    ds.attrs["batch_invariant"] = "true" if batch_invariant else "false"
     if thermal:
         params = batch if batched else take_members(batch, 0)
         ds = thermal_dataset(ds, params, params.thermal)
