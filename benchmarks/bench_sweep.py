@@ -74,7 +74,7 @@ def worker_engine(args):
         ds = dj.sweep(batch, speeds, config=config, thermal=False)
         runs.append(time.perf_counter() - t)
     retraced = getattr(S, "TRACE_COUNT", None) != traces
-    steps = int(args.batch * 2 * int(ds["steps_per_speed"].sum()))
+    steps = 2 * int(ds["steps_per_speed"].sum())  # per member: summed over members and speeds
     assert steps == _common.member_steps(args.batch, _common.schedule(batch, speeds, config))
     ok = int(np.count_nonzero(ds["status"].values == 0))
     return {"compile_s": first - second, "first_call_s": first, "tiny_call_s": second,

@@ -81,8 +81,8 @@ def _engine_rate(dj, batch, speeds, config, **kw):
     t = time.perf_counter()
     ds = dj.sweep(batch, speeds, config=config, thermal=False, **kw)
     seconds = time.perf_counter() - t
-    members = batch.batch_shape[0]
-    return members * 2 * int(ds["steps_per_speed"].sum()) / seconds, seconds
+    # steps_per_speed is per member: its sum over members and speeds, both directions
+    return 2 * int(ds["steps_per_speed"].sum()) / seconds, seconds
 
 
 # -- phases (subprocesses) ------------------------------------------------------------
