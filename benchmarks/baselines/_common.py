@@ -2,7 +2,7 @@
 and the flat parameter vector the hand-written baselines read.
 
 Every baseline integrates exactly what the engine integrates: the same speeds,
-the same per-speed windows and steps (``dualrotor_jax._engine.config.step_schedule``),
+the same per-speed windows and steps (``dualrotor_jax._engine.config.member_schedule``),
 the same start state (the engine's ``gravity_equilibrium``), continuous phases,
 run-up then run-down, and the same record-window statistics (Eq. 3, RMS
 amplitudes, stressed rollers), integrated with the RK4 weights as the engine's
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 import dualrotor_jax as dj
-from dualrotor_jax._engine.config import SweepConfig, step_schedule
+from dualrotor_jax._engine.config import SweepConfig, member_schedule
 
 #: Order of the scalar parameters in :func:`flat_params`.
 PARAM_NAMES = (
@@ -61,10 +61,14 @@ def flat_params(batch) -> tuple[np.ndarray, np.ndarray]:
 
 
 def schedule(batch, speeds, config: SweepConfig):
-    """The engine's per-speed windows, common to the batch:
+    """The engine's per-speed windows, which the baselines' batches (members that
+    share ``lam``, ``Nb``, ``r_i``, ``r_o``) have in common:
     ``(n_settle, dt_settle, n_record, dt_record)`` over speeds."""
     b = batch.bearing
-    return step_schedule(config, np.asarray(speeds, np.float64), batch.operating.lam, b.Nb, b.r_i, b.r_o)
+    windows = member_schedule(config, np.asarray(speeds, np.float64), batch.operating.lam, b.Nb, b.r_i, b.r_o)
+    if any(np.any(w != w[:, :1]) for w in windows):
+        raise ValueError("the baselines integrate members that share their steps (lam, Nb, r_i, r_o)")
+    return tuple(w[:, 0] for w in windows)
 
 
 def member_steps(n_members: int, sched) -> int:

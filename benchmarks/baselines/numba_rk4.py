@@ -3,7 +3,7 @@ fixed-step RK4 loop in float64 (fastmath off).
 
 Same model as the engine (Eq. 1a-1h, Eq. 2 with Nb rollers, Hertz exponent 10/9 and
 clearance delta0, rotated into the cage frame so each evaluation needs one sin/cos
-pair of the cage angle), same windows and steps (``step_schedule``), same
+pair of the cage angle), same windows and steps (``member_schedule``), same
 continuation (gravity-equilibrium start, continuous phases, run-up then run-down)
 and the same statistics (Eq. 3 dynamic load, RMS amplitudes, stressed rollers),
 integrated with the RK4 weights. What a scalar code does naturally and a vmapped

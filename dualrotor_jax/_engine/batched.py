@@ -33,6 +33,7 @@ from .._params.groups import Params
 from .config import SweepConfig
 from . import progress
 from .continuation import member_sweep, speed_outputs, start_state
+from .schedule import WINDOWS
 from .orders import tracked_orders
 
 __all__ = ["integrate_batch", "default_threads", "available_cores", "MEMBERS_LAST_FROM"]
@@ -215,8 +216,7 @@ def integrate_batch(
 
     Inputs must already be validated. ``schedule`` comes from
     :func:`~dualrotor_jax._engine.schedule.make_schedule`: each member's own windows,
-    ``(speeds, members)`` (a schedule over speeds only is applied to every member);
-    ``n_max`` (default: the batch's largest Nb) is the roller padding.
+    ``(speeds, members)``; ``n_max`` (default: the batch's largest Nb) is the roller padding.
 
     ``threads`` (default :func:`default_threads`: every core of the process): a
     members-last batch is split into equal shards (at least ``min_members_per_thread``
@@ -247,10 +247,10 @@ def integrate_batch(
         raise ValueError(f"threads: expected an integer >= 1, got {threads!r}.")
     (size,) = batch.batch_shape
     sched = (np.asarray(schedule["speeds"], np.float64),) + tuple(
-        _per_member(schedule[k], size) for k in ("n_settle", "dt_settle", "n_record", "dt_record")
+        np.asarray(schedule[k], np.float64) for k in WINDOWS  # (speeds, members)
     )
-    # The layout follows the batch, never the thread count, so that results do
-    # not depend on the threads (the two layouts agree to rounding, not bitwise).
+    # The layout follows the batch, never the thread count (the two layouts agree
+    # bitwise, but for the lone member ``shard_size`` pairs with a copy).
     if layout is None:
         layout = "vmap" if size < MEMBERS_LAST_FROM else "members-last"
     if layout not in ("vmap", "members-last"):
@@ -268,13 +268,6 @@ def integrate_batch(
         name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
         for k, name in enumerate(speed_outputs(orders))
     }
-
-
-def _per_member(windows, size: int) -> np.ndarray:
-    """A schedule's windows as float64 ``(speeds, members)``: per member, or (an older
-    caller's schedule common to the batch) over speeds only, the same for each."""
-    w = np.asarray(windows, np.float64)
-    return np.ascontiguousarray(np.broadcast_to(w[:, None] if w.ndim == 1 else w, (w.shape[0], size)))
 
 
 def _execute(start, sweep, shards, threads: int) -> list:

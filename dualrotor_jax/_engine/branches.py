@@ -69,7 +69,7 @@ def continue_branches(params: Params, schedules: dict, state: np.ndarray, config
         ``speeds`` (rad/s), ``n_settle``, ``dt_settle`` (s), ``n_record``, ``dt_record``
         (s), each of shape ``(branches, speeds)``: the speeds each branch visits, in
         its order of travel, with their windows
-        (:func:`~dualrotor_jax._engine.config.step_schedule`).
+        (:func:`~dualrotor_jax._engine.config.member_schedule`).
     state : array, shape ``(branches, 19)``
         The state each branch starts from (``end_state`` of a sweep: Eq. (1) state,
         then the phases theta_1, theta_2, theta_c in rad).

@@ -167,20 +167,3 @@ def member_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
     fastest = _fastest_frequency(speeds, lam, Nb, r_i, r_o)
     dt = np.minimum(config.max_dt, 2 * np.pi / (config.steps_per_period * fastest))
     return _windows(config, np.broadcast_to(speeds, dt.shape), dt)
-
-
-def step_schedule(config: SweepConfig, speeds: np.ndarray, lam, Nb, r_i, r_o):
-    """Per-speed windows and steps common to a batch: the finest of its members'
-    steps (the engine's rule before each member had its own, :func:`member_schedule`;
-    the same for members that share ``lam``, ``Nb``, ``r_i``, ``r_o``, as in the
-    benchmarks' baselines).
-
-    Returns ``(n_settle, dt_settle, n_record, dt_record)`` arrays over speeds:
-    step counts (int) and step sizes (s).
-    """
-    speeds = np.asarray(speeds, dtype=np.float64)
-    lam, Nb = np.atleast_1d(lam)[None, :], np.atleast_1d(Nb)[None, :]
-    r_i, r_o = np.atleast_1d(r_i)[None, :], np.atleast_1d(r_o)[None, :]
-    fastest = np.max(_fastest_frequency(speeds[:, None], lam, Nb, r_i, r_o), axis=1)
-    dt = np.minimum(config.max_dt, 2 * np.pi / (config.steps_per_period * fastest))
-    return _windows(config, speeds, dt)

@@ -19,8 +19,8 @@ the members, and every operation of Eqs. (1)-(3) is a vector operation across
 them. The same functions integrate one member (``batch = ()``). This layout is
 the package's main performance decision: ``vmap`` of a one-member solve puts the
 member axis first inside diffrax's loop (state ``(batch, 29)``), and measured
-1.3-1.6x slower on CPU from 64 members on (``benchmarks/README.md``); below 8
-members the sweep still vmaps (``_sweep.MEMBERS_LAST_FROM``). Members stay
+1.3-1.6x slower on CPU from 64 members on (``benchmarks/README.md``); below 16
+members the sweep vmaps (``batched.MEMBERS_LAST_FROM``). Members stay
 independent: no operation mixes them (checked bitwise across shard sizes in
 ``tests/test_sweep.py``). Where members' step counts differ, a window runs to the
 largest and a member whose own steps are done is held (:class:`RK4`'s ``until``):

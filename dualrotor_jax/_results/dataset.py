@@ -125,16 +125,14 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
     steps = out["num_steps"].astype(np.int64)
     n = batch.batch_shape[0]
     # each member's own windows, (speeds, members) -> (members, speeds)
-    expected, dt_settle, dt_record = (
-        np.broadcast_to(np.asarray(a).reshape(np.shape(a)[0], -1), (np.shape(a)[0], n)).T
-        for a in ((sched["n_settle"] + sched["n_record"]).astype(np.int64), sched["dt_settle"], sched["dt_record"])
-    )
+    expected = (sched["n_settle"] + sched["n_record"]).astype(np.int64).T
+    dt_settle, dt_record = np.asarray(sched["dt_settle"]).T, np.asarray(sched["dt_record"]).T
     ok = out["status"] == 0
     if np.any(steps[ok] != np.broadcast_to(expected[:, None, :], steps.shape)[ok]):
         raise RuntimeError("internal: diffrax took a different number of steps than scheduled")
     if "end_state" in out:
         data_vars["end_state"] = (dims + ("state",), out["end_state"].astype(np.float64))
-    # per member (its own step rule); a single sweep's over speeds only
+    # per member (its own step rule); a single sweep drops the member dim below
     data_vars["steps_per_speed"] = (("member", "speed"), np.ascontiguousarray(expected))
     data_vars["dt_settle"] = (("member", "speed"), np.ascontiguousarray(dt_settle, np.float64))
     data_vars["dt_record"] = (("member", "speed"), np.ascontiguousarray(dt_record, np.float64))

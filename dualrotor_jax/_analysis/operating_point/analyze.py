@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from ..._engine.config import SweepConfig
-from ..._engine.schedule import check_physics, check_speeds, make_schedule
+from ..._engine.schedule import WINDOWS, check_physics, check_speeds, make_schedule
 from ..._engine.x64 import float64
 from ..._params.batch import as_batch
 from ..._params.groups import Params
@@ -72,7 +72,7 @@ def _continuation_schedule(params: Params, speeds: np.ndarray, config: SweepConf
     check_physics(batch)
     sched = make_schedule(batch, speeds, config)
     # one parameter set: its own windows, (speeds, 1) -> over speeds
-    n_settle, dt_settle, n_record, dt_record = (sched[k][:, 0] for k in ("n_settle", "dt_settle", "n_record", "dt_record"))
+    n_settle, dt_settle, n_record, dt_record = (sched[k][:, 0] for k in WINDOWS)
     return speeds, n_settle.astype(np.float64), dt_settle, n_record.astype(np.float64), dt_record
 
 
