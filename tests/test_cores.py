@@ -75,7 +75,7 @@ def test_the_concurrent_program_holds_no_custom_call():
         config = dj.SweepConfig(settle_time=0.0, record_revolutions=1)
         schedule = make_schedule(batch, np.array([400.0, 410.0, 420.0, 430.0, 440.0]), config)
         sched = tuple(np.asarray(schedule[k], np.float64) for k in ("speeds", "n_settle", "dt_settle", "n_record", "dt_record"))
-        start, sweep = batched._compiled_programs(batch, sched, 24, float(config.amplitude_bound), "members-last")
+        start, sweep = batched._compiled_programs(batch, sched, 24, float(config.amplitude_bound), "vmap")
     assert "custom-call" not in sweep.as_text()
     assert "custom-call" in start.as_text()  # the check can see one
 

@@ -41,16 +41,27 @@ _OUTPUTS = ("dynamic_load", "amplitude_lp", "amplitude_hp", "mean_force_x", "mea
             "window_variation", "status", "num_steps", "end_state", "order_amplitude_lp", "order_phase_force")
 
 
-@pytest.mark.parametrize("layout", ["members-last", "vmap"])
-def test_batch_equals_loop(members, layout):
+def test_batch_equals_loop(members):
     """A batch mixing roller numbers and speed ratios (so each member has its own
-    steps), integrated members last or as a vmap, equals its members run alone,
-    bitwise: a member's steps and arithmetic do not depend on its companions."""
-    batch_result = _engine(members, layout=layout)
+    steps) equals its members run alone, bitwise: a member's steps and arithmetic do
+    not depend on its companions."""
+    batch_result = _engine(members)
     for i, m in enumerate(members):
         alone = _engine([m])
         for var in _OUTPUTS:
             np.testing.assert_array_equal(batch_result[var][i], alone[var][0], err_msg=f"{var}, member {i}")
+
+
+def test_members_last_layout_agrees(members):
+    """The members-last program (one ODE over the batch; a benchmark seam) integrates
+    the same steps: the end states agree bitwise, the window statistics to rounding."""
+    vmapped = _engine(members)
+    last = _engine(members, layout="members-last")
+    for var in _OUTPUTS:
+        if var in ("end_state", "status", "num_steps"):
+            np.testing.assert_array_equal(last[var], vmapped[var], err_msg=var)
+        else:
+            np.testing.assert_allclose(last[var], vmapped[var], rtol=1e-13, atol=1e-30, err_msg=var)
 
 
 def test_a_member_does_not_depend_on_its_batch(members):
@@ -73,11 +84,11 @@ def test_a_member_does_not_depend_on_its_batch(members):
 
 
 def test_threads_change_no_result(members):
-    """The batch split into shards run concurrently (2 and 3 threads, the shards
-    padded to whole vectors) gives bitwise the same outputs, and its first members
-    bitwise the results of the smaller batch."""
-    seams = {"layout": "members-last", "min_members_per_thread": 1}
-    batch = members * 11 + members[:2]  # 35 members: shards of 24 + 11, or 16 + 16 + 3 (padded)
+    """The batch split into shards run concurrently (2 and 3 threads, the last shard
+    padded) gives bitwise the same outputs, and its first members bitwise the results
+    of the smaller batch."""
+    seams = {"min_members_per_thread": 1}
+    batch = members * 11 + members[:2]  # 35 members: shards of 18 + 17, or 12 + 12 + 11 (padded)
     one = _engine(batch, threads=1, **seams)
     for threads in (2, 3):
         split = _engine(batch, threads=threads, **seams)

@@ -1,10 +1,9 @@
 """Integrating a batch: the compiled run-up / run-down of many members at once.
 
 A batch is integrated by :func:`~dualrotor_jax._engine.continuation.member_sweep`
-under one ``jit`` (as one members-last ODE, or vmapped below
-:data:`MEMBERS_LAST_FROM` members), compiled once per shape (number of members,
-number of speeds, roller padding) and split into shards over threads, by default
-one per core the process may run on.
+vmapped over its members under one ``jit`` (:data:`LAYOUTS`), compiled once per shape
+(members per shard, number of speeds, roller padding) and split into shards over
+threads, by default one per core the process may run on.
 
 Two programs per shape, so that threads cannot hang. The run-up's start (the gravity
 equilibrium, :func:`~dualrotor_jax._engine.continuation.start_state`) is a Newton
@@ -36,7 +35,7 @@ from .continuation import member_sweep, speed_outputs, start_state
 from .schedule import WINDOWS
 from .orders import tracked_orders
 
-__all__ = ["integrate_batch", "default_threads", "available_cores", "MEMBERS_LAST_FROM"]
+__all__ = ["integrate_batch", "default_threads", "available_cores", "LAYOUTS"]
 
 #: Number of times the batched sweep has been traced (one per compiled study shape).
 TRACE_COUNT = 0
@@ -73,15 +72,18 @@ def _start_program(params: Params, n_max: int):
 _START_LOCK = threading.Lock()
 
 
-#: Batches with fewer members than this are integrated as a ``vmap`` of one member's
-#: ODE (members first), larger ones as one members-last ODE (split over threads).
-#: Members first vectorises across the 16 state components instead: 6 members take
-#: 0.36 s where a members-last shard of 16 (the smallest, :data:`MIN_SHARD_MEMBERS`)
-#: takes 0.66 s (``benchmarks/experiments/batch_rounding.py``). Both layouts give a
-#: member bitwise the same results, except a vmap of *one* member, which XLA
-#: simplifies to other arithmetic (about 1e-12 apart): a lone member is therefore
-#: integrated beside a copy of itself unless ``batch_invariant=False``.
-MEMBERS_LAST_FROM = 16
+#: The layouts a batch can be integrated in: ``"vmap"`` (members first: one member's
+#: ODE, vmapped), the default, and ``"members-last"`` (one ODE over the batch, each state
+#: component a row over the members), kept for benchmarks (a private seam). Since the
+#: roller sum is one reduction (:func:`~dualrotor_jax._physics.bearing.bearing_force`)
+#: the vmapped program is the faster at every batch measured on the CPU: 1.46x members
+#: last at 64 members and 1.53x at 512, one thread, the package's windows
+#: (``benchmarks/experiments/roller_sum.py``). The two round the window statistics
+#: differently (by an ulp: the end states agree bitwise), so a study never mixes them.
+#: A vmap of *one* member XLA simplifies to other arithmetic (about 1e-12 apart): a
+#: lone member is therefore integrated beside a copy of itself unless
+#: ``batch_invariant=False``.
+LAYOUTS = ("vmap", "members-last")
 
 #: Members-last shards hold a multiple of :data:`SHARD_LANES` members and at least
 #: :data:`MIN_SHARD_MEMBERS` (padded with copies of the last member, dropped after).
@@ -110,13 +112,14 @@ FAST_CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512}
 
 _COMPILED: dict = {}
 
-#: Members per thread below which a batch is not split (the step is then too small
-#: for a second thread to pay off).
-MIN_MEMBERS_PER_THREAD = 16
+#: Members per thread below which a batch is not split: vmapped shards of 2 or more
+#: round like any other, and two threads already pay off there (one settle-heavy
+#: sweep on 2 cores: 1.35x one thread at 4 members, 1.6x at 10, 1.7x at 20).
+MIN_MEMBERS_PER_THREAD = 2
 
 #: Larger batches are integrated in shards of at most this many members, one after
-#: another on each thread: the step's working set then stays in cache (batch 4096
-#: in one piece: 1.2e6 member-steps/s against 1.8e6 at 512, one core).
+#: another on each thread: the step's working set then stays in cache (members last,
+#: batch 4096 in one piece: 1.2e6 member-steps/s against 1.8e6 at 512, one core).
 MAX_MEMBERS_PER_SHARD = 512
 
 def available_cores() -> int:
@@ -177,8 +180,8 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
 
 
 def shard_size(size: int, n: int, layout: str, batch_invariant: bool = True) -> int:
-    """Members per shard for ``size`` members split ``n`` ways: the whole batch for
-    ``vmap`` (at least 2 where ``batch_invariant``); members last, a multiple of
+    """Members per shard for ``size`` members split ``n`` ways: ``vmap``, an equal
+    share (at least 2 where ``batch_invariant``); members last, a multiple of
     :data:`SHARD_LANES`, at least :data:`MIN_SHARD_MEMBERS`."""
     per = -(-size // n)
     if layout == "vmap":
@@ -218,20 +221,19 @@ def integrate_batch(
     :func:`~dualrotor_jax._engine.schedule.make_schedule`: each member's own windows,
     ``(speeds, members)``; ``n_max`` (default: the batch's largest Nb) is the roller padding.
 
-    ``threads`` (default :func:`default_threads`: every core of the process): a
-    members-last batch is split into equal shards (at least ``min_members_per_thread``
-    members each, at most :data:`MAX_MEMBERS_PER_SHARD`, rounded up by
-    :func:`shard_size`), integrated concurrently by that many threads with one
-    compiled program. A member's result is bitwise the same in every batch, whatever
-    its size, split, layout and the member's companions and their steps (tested).
+    ``threads`` (default :func:`default_threads`: every core of the process): the
+    batch is split into equal shards (at least ``min_members_per_thread`` members
+    each, at most :data:`MAX_MEMBERS_PER_SHARD`, rounded up by :func:`shard_size`),
+    integrated concurrently by that many threads with one compiled program. A
+    member's result is bitwise the same in every batch, whatever its size, split and
+    the member's position, companions and their steps (tested).
 
     ``batch_invariant`` (default True): a lone member is integrated beside a copy of
-    itself (vmap of 2; 1.56x the time of one), because a vmap of one member rounds
-    differently (about 1e-12), and XLA's YNNPACK fusions are off (0.73x the throughput
-    of a 512-member shard). ``False`` takes the faster lone path and YNNPACK, with
-    results that agree with the invariant ones to rounding only. ``layout``
-    (``"vmap"`` or ``"members-last"``) and ``min_members_per_thread`` are private
-    seams for the tests.
+    itself (vmap of 2), because a vmap of one member rounds differently (about
+    1e-12), and XLA's YNNPACK fusions are off. ``False`` takes the faster lone path
+    and YNNPACK, with results that agree with the invariant ones to rounding only.
+    ``layout`` (:data:`LAYOUTS`; default ``"vmap"``) and ``min_members_per_thread`` are
+    private seams for the tests and benchmarks.
 
     ``orders`` (default: :func:`~dualrotor_jax._engine.orders.tracked_orders` of
     ``config.orders``, i.e. 1xLP, 1xHP and the user's) are the orders tracked in the
@@ -249,20 +251,18 @@ def integrate_batch(
     sched = (np.asarray(schedule["speeds"], np.float64),) + tuple(
         np.asarray(schedule[k], np.float64) for k in WINDOWS  # (speeds, members)
     )
-    # The layout follows the batch, never the thread count (the two layouts agree
-    # bitwise, but for the lone member ``shard_size`` pairs with a copy).
-    if layout is None:
-        layout = "vmap" if size < MEMBERS_LAST_FROM else "members-last"
-    if layout not in ("vmap", "members-last"):
+    layout = "vmap" if layout is None else layout
+    if layout not in LAYOUTS:
         raise ValueError(f"layout: {layout!r} is not 'vmap' or 'members-last'.")
-    n = 1 if layout == "vmap" else max(
-        1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD)
-    )
+    n = max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD))
     shards = _shards(batch, sched, shard_size(size, n, layout, batch_invariant))
     orders = tracked_orders(config.orders) if orders is None else tuple(orders)
     start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), layout, orders,
                                       batch_invariant)
-    with progress.chunk_weight(size if layout == "vmap" else len(shards)):  # the padding copy is no member
+    # callbacks per speed: one per member of a vmapped shard (padding copies too), one
+    # per members-last shard
+    per_shard = len(jax.tree.leaves(shards[0][0])[0]) if layout == "vmap" else 1
+    with progress.chunk_weight(per_shard * len(shards)):
         outs = _execute(start, sweep, shards, threads)
     return {
         name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]

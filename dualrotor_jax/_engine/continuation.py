@@ -3,28 +3,28 @@
 At each LP speed the state and the continuous phases (docs/model.md section 1) carried
 from the previous speed are integrated over a settle window, then over a record
 window whose statistics (Eq. 3) and order-tracking Fourier integrals (:mod:`.orders`)
-are integrated alongside the state as augmented integral states (docs/model.md
-section 3: integrals, not trajectories). Run-up starts
-from the gravity equilibrium at rest; run-down starts from the run-up's end state.
+are summed alongside the state by the trapezoidal rule over its RK4 steps
+(:func:`record_tally`; docs/model.md section 3: integrals, not trajectories). Run-up
+starts from the gravity equilibrium at rest; run-down starts from the run-up's end
+state.
 
 Each window is one ``diffrax.diffeqsolve`` with the fixed-step :class:`RK4`. Time
 inside a window is counted in steps (``tau = t / dt``), so that the step count is
 exact (``t1 = n`` and ``dt0 = 1`` are exact in floating point, where summing a
 decimal ``dt`` thousands of times would drift from ``t1`` and add a sliver step).
 
-Members last. Every member of a batch shares the speed grid, and each takes its own
-steps (its own step rule, ``_engine/schedule.py``): a batch is integrated as *one*
-ODE whose state has shape ``(29, *batch)``: each state component is a contiguous row over
-the members, and every operation of Eqs. (1)-(3) is a vector operation across
-them. The same functions integrate one member (``batch = ()``). This layout is
-the package's main performance decision: ``vmap`` of a one-member solve puts the
-member axis first inside diffrax's loop (state ``(batch, 29)``), and measured
-1.3-1.6x slower on CPU from 64 members on (``benchmarks/README.md``); below 16
-members the sweep vmaps (``batched.MEMBERS_LAST_FROM``). Members stay
-independent: no operation mixes them (checked bitwise across shard sizes in
-``tests/test_sweep.py``). Where members' step counts differ, a window runs to the
-largest and a member whose own steps are done is held (:class:`RK4`'s ``until``):
-its steps are those it takes alone.
+Batches. Every member of a batch shares the speed grid, and each takes its own steps
+(its own step rule, ``_engine/schedule.py``). The same functions integrate one member
+(state ``(16,)``, what the engine vmaps over a batch, ``_engine/batched.py``) or a
+whole batch as *one* ODE whose state has shape ``(16, *batch)``, members last, each
+state component a row over the members (the layout the engine used from 16 members
+until the roller sum became one reduction, and the vmapped program the faster one on
+the CPU at every batch: ``benchmarks/experiments/roller_sum.py``). Members stay
+independent: no operation mixes them (checked bitwise across batch sizes, positions
+and thread splits in ``tests/test_sweep.py``). Where members' step counts differ, a
+window runs to the largest and a member whose own steps are done is held
+(:class:`RK4`'s ``until``, or the vmapped loop's select): its steps are those it
+takes alone.
 """
 
 from __future__ import annotations
@@ -94,31 +94,60 @@ def state_field(tau, y, args):
     return dt * rotor_vector_field(tau * dt, y, case)
 
 
+def _record_integrands(tau, y, case, dt):
+    """:func:`state_field` at step time ``tau`` and state ``y`` (shape ``(16, *batch)``),
+    and the record window's integrands there, times ``dt``: Fx, Fy, Fx^2, Fy^2, x1, y1, x1^2, y1^2, x2, y2,
+    x2^2, y2^2 and the loaded rollers (Eq. 3), and the six signals of order tracking
+    ``(x1, y1, x2, y2, Fx, Fy)``."""
+    dq, Fx, Fy, n_contact = rotor_rhs(tau * dt, y, case)
+    # as whole arrays, not row by row: XLA:CPU then fuses them into a few loops (41
+    # rows stacked one by one were ~40 fusions per step, each a kernel launch)
+    pairs = jnp.stack(jnp.broadcast_arrays(Fx, Fy, y[0], y[1], y[4], y[5])).reshape((3, 2) + Fx.shape)
+    stats = jnp.concatenate([pairs, pairs * pairs], axis=1).reshape((12,) + Fx.shape)
+    integrand = dt * jnp.concatenate([stats, jnp.broadcast_to(n_contact, Fx.shape)[None]])
+    signals = dt * pairs[jnp.array([1, 1, 2, 2, 0, 0]), jnp.array([0, 1, 0, 1, 0, 1])]  # x1, y1, x2, y2, Fx, Fy
+    return dt * dq, integrand, signals
+
+
+def record_tally(orders=()):
+    """The rate of the record window's integrals for :class:`TallyRK4`: the window
+    statistics (:data:`_N_INTEGRALS` rows), then ``N_PER_ORDER`` rows per order
+    (:func:`~.orders.order_tally`), at the start of each step.
+
+    The window sums them by the rectangle rule; :func:`_record_window` adds the end
+    correction that makes it the trapezoidal rule. Over whole periods of a periodic
+    integrand that rule is exact to rounding for the trigonometric polynomials a
+    steady response is made of; elsewhere its error is O(dt^2), far below the step's
+    own (at 600 rad/s it moves F_b by 1e-8 at 64 steps per period, where halving the
+    step moves it by 4e-6). Integrating them as RK4 states instead, four stages each,
+    made a record step 1.5x as dear as a settle step
+    (``benchmarks/experiments/roller_sum.py``). The bearing force is the one the
+    step's first stage needs: ``rate`` returns both, the field and the integrals' rate.
+    """
+    order_rate = order_tally(orders) if orders else None
+
+    def rate(tau0, y, args):
+        case, dt = args
+        field, integrand, signals = _record_integrands(tau0, y, case, dt)
+        if order_rate is not None:
+            integrand = jnp.concatenate([integrand, order_rate(tau0, signals, args)])
+        return field, integrand
+
+    return rate
+
+
 def _record_field(tau, y, args):
-    case, dt = args
-    q = y[:N_STATE]
-    dq, Fx, Fy, n_contact = rotor_rhs(tau * dt, q, case)
-    x1, y1, x2, y2 = q[0], q[1], q[4], q[5]
-    integrand = jnp.stack(
-        jnp.broadcast_arrays(
-            Fx, Fy, Fx * Fx, Fy * Fy, x1, y1, x1 * x1, y1 * y1, x2, y2, x2 * x2, y2 * y2, n_contact
-        )
-    )
-    return dt * jnp.concatenate([dq, integrand])
-
-
-def _tally_field(tau, y, args):
-    """:func:`_record_field` for :class:`TallyRK4`, which integrates it on the state's
-    first part; diffrax's structure checks see the whole ``(state, tally)``."""
+    """:func:`state_field` on the state of the record window's ``(state, integrals)``
+    (its integrals are :class:`TallyRK4`'s, whose stages see the state alone;
+    diffrax's structure checks see the pair)."""
     if isinstance(y, tuple):
-        return _record_field(tau, y[0], args), jnp.zeros_like(y[1])
-    return _record_field(tau, y, args)
+        return state_field(tau, y[0], args), jnp.zeros_like(y[1])
+    return state_field(tau, y, args)
 
 
-#: Integrals of the record window (``_record_field``) that are those of x1, y1, x2, y2,
-#: Fx, Fy, and their rows in the record state (rate ``dt`` times the signal).
+#: Integrals of the record window (``_record_integrands``) that are those of x1, y1,
+#: x2, y2, Fx, Fy (rate ``dt`` times the signal).
 _SIGNALS = (4, 5, 8, 9, 0, 1)
-_SIGNAL_ROWS = tuple(N_STATE + i for i in _SIGNALS)
 
 _N_INTEGRALS = 13
 
@@ -163,14 +192,17 @@ def _window(field, y0, n_steps, dt, case, solver=None):
 
 
 def _record_window(y, zeros, n_half, dt_record, case, orders):
-    """One half of the record window: ``(state and integrals, steps, failed)``; with
-    ``orders``, the order states (:mod:`.orders`) appended to the integrals."""
-    y_aug = jnp.concatenate([y, zeros[:_N_INTEGRALS]])
-    if not orders:
-        return _window(_record_field, y_aug, n_half, dt_record, case)
-    solver = TallyRK4(tally_rate=order_tally(orders, _SIGNAL_ROWS))
-    (y_aug, tally), steps, fail = _window(_tally_field, (y_aug, zeros[_N_INTEGRALS:]), n_half, dt_record, case, solver)
-    return jnp.concatenate([y_aug, tally]), steps, fail
+    """One half of the record window: ``(state and integrals, steps, failed)``, the
+    integrals (window statistics, then the order states of :mod:`.orders`) by the
+    trapezoidal rule over the RK4 steps: :func:`record_tally`'s rectangle sums, plus
+    half a step of the integrand at the end, minus half a step of it at the start
+    (where a member's steps are done, its end is its own last step)."""
+    rate = record_tally(orders)
+    solver = TallyRK4(tally_rate=rate)
+    (y_end, tally), steps, fail = _window(_record_field, (y, zeros), n_half, dt_record, case, solver)
+    args = (case, dt_record)
+    tally = tally + 0.5 * (rate(n_half, y_end, args)[1] - rate(jnp.zeros_like(n_half), y, args)[1])
+    return jnp.concatenate([y_end, tally]), steps, fail
 
 
 def settle_window(case, y, phase, n_settle, dt_settle):

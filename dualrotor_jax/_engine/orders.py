@@ -4,11 +4,10 @@ An order ``k = (p, q)`` (integers) has the angle ``theta_k = p phi1 + q phi2`` o
 continuous LP and HP unbalance phases (docs/model.md sections 1 and 3), so that
 ``(1, 0)`` ("1xLP") is the LP unbalance's excitation angle and ``(0, 1)`` ("1xHP")
 the HP one's. Over the record window of length ``T`` the sweep integrates, as
-augmented states alongside the window statistics (no trajectory is stored),
+running sums alongside the window statistics (no trajectory is stored),
 ``int cos theta_k``, ``int sin theta_k`` and ``int s cos theta_k``, ``int s sin theta_k``
-for ``s`` in ``x1, y1, x2, y2, Fx, Fy``, by the rectangle rule on the RK4 steps
-(:func:`order_tally`: the states need no four stages each, which kept the cost of
-order tracking within the issue's 15 %). From them, with the window mean ``s_bar``
+for ``s`` in ``x1, y1, x2, y2, Fx, Fy``, by the trapezoidal rule on the RK4 steps, as
+the window statistics are (:func:`order_tally`). From them, with the window mean ``s_bar``
 removed (so that a static sag or a mean force never leaks into an order whose
 periods do not fill the window):
 
@@ -119,32 +118,29 @@ def _angle(order, phi1, phi2):
     return angle
 
 
-def order_tally(orders, signal_rows):
-    """The rate of the order states for :class:`~dualrotor_jax._engine.rk4.TallyRK4`:
-    ``N_PER_ORDER`` rows per order, the rectangle rule over each step of ``dt`` from
-    its start ``t0`` (in steps). The six signals ``(x1, y1, x2, y2, Fx, Fy)`` times
-    ``dt`` are the rows ``signal_rows`` of the step's first stage ``k1``, which the
-    record window's field integrates anyway (its window statistics); the order angle
-    is formed from the phases exactly as Eq. (1) forms the unbalance angles, so that
-    the compiler shares the sine and cosine of 1xLP and 1xHP with that stage.
-
-    Over a window of whole periods of a periodic integrand the rectangle rule is the
-    trapezoidal rule, exact to rounding for the trigonometric polynomials a steady
-    response is made of; elsewhere its error is one step's share, ~1/steps (~1e-4).
+def order_tally(orders):
+    """The rate of the order states, ``N_PER_ORDER`` rows per order, at the start
+    ``tau0`` of each step (in steps): ``rate(tau0, signals, (case, dt))``, where
+    ``signals`` (shape ``(6, *batch)``) are ``x1, y1, x2, y2, Fx, Fy`` times ``dt`` at that time (the record
+    window's integrands, ``_engine/continuation.py``), summed over the steps by the
+    trapezoidal rule with the window statistics. The order angle is formed from the
+    phases exactly as Eq. (1) forms the unbalance angles, so that the compiler shares
+    the sine and cosine of 1xLP and 1xHP with the step's first stage.
     """
 
-    def rate(tau0, y, k1, args):
+    def rate(tau0, signals, args):
         case, dt = args
         t = tau0 * dt
         phi1, phi2 = case.phase0[0] + case.omega1 * t, case.phase0[1] + case.omega2 * t
-        signals = [k1[i] for i in signal_rows]
-        rows = []
+        trig = []
         for order in orders:
             sin, cos = sincos(_angle(order, phi1, phi2))
-            rows += [dt * cos, dt * sin]
-            for s in signals:
-                rows += [s * cos, s * sin]
-        return jnp.stack(jnp.broadcast_arrays(*rows))
+            trig += [cos, sin]
+        trig = jnp.stack(jnp.broadcast_arrays(*trig)).reshape((len(orders), 1, 2) + signals.shape[1:])
+        weights = jnp.concatenate([jnp.broadcast_to(dt, signals.shape[1:])[None], signals])  # dt, then dt x the signals
+        # per order: (dt cos, dt sin), then (s cos, s sin) for each signal; one array
+        # product, so that XLA:CPU fuses it into a few loops
+        return (weights[None, :, None] * trig).reshape((N_PER_ORDER * len(orders),) + signals.shape[1:])
 
     return rate
 

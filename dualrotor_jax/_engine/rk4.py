@@ -54,11 +54,12 @@ class RK4(AbstractSolver):
         return None
 
     @staticmethod
-    def _stages(terms, t0, t1, y0, args):
-        """One classical RK4 step: ``(y1, k1)``."""
+    def _stages(terms, t0, t1, y0, args, f0=None):
+        """One classical RK4 step: ``(y1, k1)``; ``f0``, where given, is the vector
+        field at ``(t0, y0)``, evaluated already."""
         h = terms.contr(t0, t1)
         half = t0 + 0.5 * (t1 - t0)
-        k1 = terms.vf_prod(t0, y0, args, h)
+        k1 = terms.vf_prod(t0, y0, args, h) if f0 is None else jax.tree.map(lambda v: h * v, f0)
         k2 = terms.vf_prod(half, _axpy(y0, (0.5, k1)), args, h)
         k3 = terms.vf_prod(half, _axpy(y0, (0.5, k2)), args, h)
         k4 = terms.vf_prod(t1, _axpy(y0, (1.0, k3)), args, h)
@@ -82,10 +83,12 @@ class RK4(AbstractSolver):
 
 class TallyRK4(RK4):
     """RK4 on the first part of a state ``(y, tally)``, with ``tally`` summed by the
-    rectangle rule from the start of each step: ``tally += tally_rate(t0, y0, k1, args)``
-    (``k1``: the step's first stage, ``h f(t0, y0)``, which it reuses). For integrals
-    that need no RK4 accuracy and would otherwise cost four stages each (the order
-    tracking of the record window); ``y`` is integrated exactly as by :class:`RK4`.
+    rectangle rule from the start of each step: ``f0, rate = tally_rate(t0, y0, args)``
+    gives the vector field at the step's start (the first stage, so that the field is
+    evaluated once for both) and the tally's rate, and ``tally += rate``. For integrals
+    that need no RK4 accuracy and would otherwise cost four stages each (the record
+    window's statistics and order tracking); ``y`` is integrated exactly as by
+    :class:`RK4`.
     """
 
     tally_rate: Callable = eqx.field(static=True, default=None)
@@ -93,6 +96,7 @@ class TallyRK4(RK4):
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         del solver_state, made_jump
         y, tally = y0
-        y1, k1 = self._stages(terms, t0, t1, y, args)
-        out = self._held(t0, (y1, tally + self.tally_rate(t0, y, k1, args)), y0)
+        f0, rate = self.tally_rate(t0, y, args)
+        y1, _ = self._stages(terms, t0, t1, y, args, f0=f0)
+        out = self._held(t0, (y1, tally + rate), y0)
         return out, None, dict(y0=y0, y1=out), None, RESULTS.successful

@@ -142,8 +142,10 @@ def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry) -> tupl
     v = Y * c - X * s
     rc, rs, active = (_lead(a, u) for a in (rollers.cos, rollers.sin, rollers.active))
     p, contact = hertz_contact(u * rc + v * rs - delta0, active)
-    fu = Kb * jnp.sum(p * rc, axis=0)  # the roller axis leads
-    fv = Kb * jnp.sum(p * rs, axis=0)
+    # One reduction over the rollers (the leading axis) of both products, stacked on
+    # the next axis: XLA:CPU then evaluates the Hertz power once per roller, where two
+    # reductions would each recompute it (``benchmarks/experiments/roller_sum.py``).
+    fu, fv = Kb * jnp.sum(jnp.stack([p * rc, p * rs], axis=1), axis=0)
     Fx = fu * c - fv * s
     Fy = fu * s + fv * c
     return Fx, Fy, jnp.sum(contact, axis=0, dtype=Fx.dtype)
