@@ -41,9 +41,9 @@ def sweep(
     thermal : bool
         Also evaluate the friction heat and the bearing temperatures (Eqs. 4-15).
     threads : int, optional
-        CPU threads a batch of 32 or more members is split over (default:
+        CPU threads a batch of 4 or more members is split over (default:
         ``$DUALROTOR_THREADS``, else every core the process may use; 2 on a 2-core CPU
-        measured 1.75x one). Results do not depend on it.
+        measured 1.6-1.9x one from 10 members on). Results do not depend on it.
     progress : bool
         Progress bars on stderr: the compile, then every speed of the run-up and
         run-down with an ETA from the integration alone (default off).
@@ -51,8 +51,8 @@ def sweep(
         Every member steps by its own rule and its arithmetic does not depend on the
         batch it is in, so a point's result is bitwise that of the same point in any
         other sweep or study. A single parameter set is therefore integrated beside
-        a copy of itself (about 1.56x the time of one alone), and large batches
-        without XLA's YNNPACK fusions (0.73x the throughput at 512 members).
+        a copy of itself (1.56x the time of one alone, measured before the roller sum
+        became one reduction), and batches without XLA's YNNPACK fusions.
         ``False`` takes the faster programs, whose results agree with the invariant
         ones to rounding (~1e-14 to 1e-12 relative at regular points, more where the
         bearing rattles) but depend on the batch.
