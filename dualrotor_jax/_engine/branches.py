@@ -21,6 +21,7 @@ import numpy as np
 
 from .._params.groups import Params
 from .._physics.rotor import N_STATE
+from .batched import CPU_COMPILER_OPTIONS
 from .config import SweepConfig
 from .continuation import SPEED_OUTPUTS, run_branch
 from .x64 import float64
@@ -50,7 +51,9 @@ def _compiled(params, schedule, state, n_max: int, amplitude_bound: float):
     )
     compiled = _COMPILED.get(key)
     if compiled is None:
-        fn = jax.jit(_branches_program, static_argnames=("n_max", "amplitude_bound"))
+        # the sweep's options: the same arithmetic as the sweep, in a batch of any size
+        options = CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else None
+        fn = jax.jit(_branches_program, static_argnames=("n_max", "amplitude_bound"), compiler_options=options)
         compiled = fn.lower(params, schedule, state, n_max=n_max, amplitude_bound=amplitude_bound).compile()
         _COMPILED[key] = compiled
     return compiled
