@@ -18,20 +18,22 @@ batched dot over the rollers). Layouts: ``vmap`` (members first, one member's OD
 vmapped) and ``members-last`` (one ODE over the batch, as the engine integrated 16
 members or more on the CPU before).
 
-What it showed (17 Dec 2026, 2-core Xeon with AVX-512, jax 0.10.2, idle, member-steps/s;
-the numba scalar baseline runs at ~1.6e6):
+What it showed (18 Dec 2026, 2-core Xeon with AVX-512, jax 0.10.2, idle, one pinned
+core, member-steps/s, the mean of two round-robin rounds; the numba scalar baseline runs
+at ~1.75e6):
 
 | batch | two sums, vmap | two sums, members last | stacked, vmap | stacked, members last | einsum, vmap | einsum, members last |
 |---:|---:|---:|---:|---:|---:|---:|
-| 2 | 4.2e5 | | 1.08e6 | | 6.4e5 | |
-| 16 | | 8.3e5 | 1.57e6 | 8.7e5 | 1.19e6 | 1.24e6 |
-| 64 | | 1.13e6 | 1.83e6 | 1.02e6 | 1.39e6 | 1.80e6 |
-| 512 | | 9.7e5 | 1.98e6 | 1.13e6 | 1.45e6 | 1.75e6 |
+| 2 | 6.3e5 | | 1.07e6 | | 6.3e5 | |
+| 16 | 8.7e5 | 8.6e5 | 1.55e6 | 8.4e5 | 1.19e6 | 1.22e6 |
+| 64 | 9.3e5 | 1.10e6 | 1.83e6 | 1.08e6 | 1.35e6 | 1.83e6 |
+| 512 | 9.7e5 | 1.16e6 | 1.9e6 | 1.11e6 | 1.43e6 | 1.81e6 |
 
 Stacked and vmapped is the fastest at every batch, so the engine now vmaps every
-batch on the CPU (``batched.LAYOUTS``). Each formulation is invariant across
-layouts and batch sizes; the stacked sum changes results from the two sums by
-rounding only (1e-13 relative in F_b over a short sweep).
+batch (``batched.LAYOUTS``). The two sums and the stacked sum give every member the
+same end state in every layout and batch; the einsum does not (its members-last and
+vmapped programs round differently). The stacked sum changes results from the two
+sums by rounding only (1e-13 relative in F_b over a short sweep).
 """
 
 from __future__ import annotations
