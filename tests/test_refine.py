@@ -180,3 +180,28 @@ def test_a_zip_study_and_a_batch_are_refined_point_by_point():
     assert list(refined.e1.values) == list(z.e1.values)
     b = dj.sweep([dj.default_params(), dj.default_params(Nb=20)], speeds, config=cfg, thermal=False)
     assert dj.refine_jumps(b, 2.0).omega_up.dims == ("member", "region")
+
+
+def test_a_refine_job_does_not_depend_on_its_batch(coarse_sweep):
+    """A branch continued alone (beside a copy of itself) and inside a batch of 41
+    with other parameters and starting states: bitwise the same outputs, as a sweep's
+    member is (so a study's refine batch refines a point as its lone refine does)."""
+    from dualrotor_jax._engine.branches import continue_branches
+    from dualrotor_jax._engine.config import member_schedule
+
+    config = SweepConfig(settle_time=0.05, record_revolutions=4)
+    base = dj.default_params()
+    members = [base, base.replace(e1=4e-6), base.replace(Nb=20, lam=1.25)]
+    starts = [coarse_sweep.end_state.sel(direction=d, speed=w).values for d, w in (("up", 700.0), ("down", 660.0), ("up", 840.0))]
+    speeds = np.array([701.0, 702.0, 703.0])
+
+    def jobs(index):
+        batch = dj.stack_params([members[i] for i in index])
+        windows = member_schedule(config, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o)
+        schedules = {"speeds": np.tile(speeds, (len(index), 1))}
+        schedules.update({k: w.T for k, w in zip(("n_settle", "dt_settle", "n_record", "dt_record"), windows)})
+        return continue_branches(batch, schedules, np.stack([starts[i] for i in index]), config, n_max=24)
+
+    alone, together = jobs([0]), jobs([1, 2] * 20 + [0])  # 41 jobs, the lone one last
+    for name in ("dynamic_load", "amplitude_lp", "end_state", "status"):
+        np.testing.assert_array_equal(together[name][-1], alone[name][0], err_msg=name)
