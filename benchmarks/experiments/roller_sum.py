@@ -74,7 +74,7 @@ def _force(formulation):
     return force
 
 
-def _window(n_steps):
+def _window():
     def members_last(params, y, phase, n, dt):
         case = rotor.speed_case(params, 700.0, phase, 24)
         return settle_window(case, y, phase, n, dt)[0]
@@ -105,7 +105,7 @@ def measure(formulation, steps):
     rotor.bearing_force = _force(formulation)
     ends = []
     for layout, b in cases:
-        fn = _window(steps)[layout]
+        fn = _window()[layout]
         a = _args(layout, b, p, y0, ph0, steps)
         exe = jax.jit(fn, compiler_options=CPU_COMPILER_OPTIONS).lower(*a).compile()
         out = np.asarray(jax.block_until_ready(exe(*a)))

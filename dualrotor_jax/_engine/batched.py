@@ -78,7 +78,8 @@ _START_LOCK = threading.Lock()
 #: roller sum is one reduction (:func:`~dualrotor_jax._physics.bearing.bearing_force`)
 #: the vmapped program is the faster at every batch measured on the CPU: 1.46x members
 #: last at 64 members and 1.53x at 512, one thread, the package's windows
-#: (``benchmarks/experiments/roller_sum.py``). The two round the window statistics
+#: (``benchmarks/README.md``, #16; the settle step alone:
+#: ``benchmarks/experiments/roller_sum.py``). The two round the window statistics
 #: differently (by an ulp: the end states agree bitwise), so a study never mixes them.
 #: A vmap of *one* member XLA simplifies to other arithmetic (about 1e-12 apart): a
 #: lone member is therefore integrated beside a copy of itself unless

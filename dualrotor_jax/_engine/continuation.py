@@ -105,7 +105,7 @@ def _record_integrands(tau, y, case, dt):
     pairs = jnp.stack(jnp.broadcast_arrays(Fx, Fy, y[0], y[1], y[4], y[5])).reshape((3, 2) + Fx.shape)
     stats = jnp.concatenate([pairs, pairs * pairs], axis=1).reshape((12,) + Fx.shape)
     integrand = dt * jnp.concatenate([stats, jnp.broadcast_to(n_contact, Fx.shape)[None]])
-    signals = dt * pairs[jnp.array([1, 1, 2, 2, 0, 0]), jnp.array([0, 1, 0, 1, 0, 1])]  # x1, y1, x2, y2, Fx, Fy
+    signals = dt * jnp.concatenate([pairs[1:], pairs[:1]]).reshape((6,) + Fx.shape)  # x1, y1, x2, y2, Fx, Fy
     return dt * dq, integrand, signals
 
 
