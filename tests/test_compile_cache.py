@@ -25,8 +25,9 @@ _WITH_COMPILER_LOG = (
     "from dualrotor_jax._cli.main import main; sys.exit(main(sys.argv[1:]))"
 )
 
-#: The sweep's programs: the start state and the continuation (_engine/batched.py).
-PROGRAMS = ("jit__start_program", "jit__integrate_program")
+#: The sweep's programs: the start state and the continuation (_engine/batched.py),
+#: compiled from their saved traces (_engine/traces.py).
+PROGRAMS = ("jit_start_program", "jit_sweep_program")
 
 
 def _cli(tmp_path, home, *extra, no_cache_env=False):
@@ -52,10 +53,13 @@ def test_second_run_loads_the_sweep_from_the_cache(tmp_path):
         assert any(name.startswith(program + "-") for name in written), (program, written)
         assert f"Persistent compilation cache hit for '{program}'" not in cold
     assert "because it uses host callbacks" not in cold
+    traces = sorted(p.name for p in (folder / "traces").iterdir())
+    assert [name.split("-")[0] for name in traces] == ["start", "sweep"], traces
     warm = _cli(tmp_path, home)
     for program in PROGRAMS:
         assert f"Persistent compilation cache hit for '{program}'" in warm, warm[-3000:]
     assert sorted(p.name for p in folder.iterdir()) == written  # nothing compiled anew
+    assert sorted(p.name for p in (folder / "traces").iterdir()) == traces  # nor traced
 
 
 def test_opting_out(monkeypatch):

@@ -30,7 +30,7 @@ import numpy as np
 from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
-from . import progress
+from . import progress, traces
 from .continuation import member_sweep, speed_outputs, start_state
 from .schedule import WINDOWS
 from .orders import tracked_orders
@@ -166,18 +166,38 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
     start, sweep = _COMPILED.get(shape), _COMPILED.get(key)
     if start is None or sweep is None:
         options = (CPU_COMPILER_OPTIONS if batch_invariant else FAST_CPU_COMPILER_OPTIONS) if backend == "cpu" else None
-        start_fn = jax.jit(_start_program, static_argnames=("n_max",), compiler_options=options)
-        sweep_fn = jax.jit(_integrate_program, static_argnames=("n_max", "amplitude_bound", "layout", "reports", "orders"),
-                           compiler_options=options)
+        leaves, treedef = jax.tree.flatten(shard)
+        leaves = [jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in leaves]
         with progress.compiling():
             if start is None:
-                start = _COMPILED[shape] = start_fn.lower(shard, n_max=n_max).compile()
-            carry = jax.eval_shape(lambda p: _start_program(p, n_max), shard)
-            sweep = _COMPILED[key] = sweep_fn.lower(
-                shard, sched, carry, n_max=n_max, amplitude_bound=amplitude_bound, layout=layout, reports=reports,
-                orders=orders,
-            ).compile()
-    return start, sweep
+                # over the parameters' leaves (an exported program's inputs are plain
+                # lists), called with the shard's; the carry's shapes from its outputs
+                # (tracing the start for them would undo a saved trace's gain)
+                compiled = traces.compile_program(
+                    "start", lambda xs: _start_program(jax.tree.unflatten(treedef, xs), n_max), (leaves,),
+                    static=(str(treedef), n_max), options=options)
+                carry_spec = jax.tree.map(lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), compiled.out_info)
+                start = _COMPILED[shape] = (_on_leaves(compiled), carry_spec)
+            carry = start[1]
+            static = (str(treedef), n_max, amplitude_bound, layout, orders)
+
+            def program(xs, sched, carry):
+                return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound, layout,
+                                          reports, orders)
+
+            sched_spec = tuple(jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in sched)
+            if reports:  # progress callbacks: not exportable, compiled afresh each process
+                compiled = jax.jit(program, compiler_options=options).lower(leaves, sched_spec, carry).compile()
+            else:
+                compiled = traces.compile_program("sweep", program, (leaves, sched_spec, carry), static=static,
+                                                  options=options)
+            sweep = _COMPILED[key] = _on_leaves(compiled)
+    return start[0], sweep
+
+
+def _on_leaves(compiled):
+    """``compiled`` (a program over the parameters' leaves) called with a ``Params``."""
+    return lambda params, *args: compiled(jax.tree.leaves(params), *args)
 
 
 def shard_size(size: int, n: int, layout: str, batch_invariant: bool = True) -> int:

@@ -23,6 +23,7 @@ from .._params.groups import Params
 from .._physics.rotor import N_STATE
 from .batched import CPU_COMPILER_OPTIONS
 from .config import SweepConfig
+from . import traces
 from .continuation import SPEED_OUTPUTS, run_branch
 from .x64 import float64
 
@@ -53,9 +54,17 @@ def _compiled(params, schedule, state, n_max: int, amplitude_bound: float):
     if compiled is None:
         # the sweep's options: the same arithmetic as the sweep, in a batch of any size
         options = CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else None
-        fn = jax.jit(_branches_program, static_argnames=("n_max", "amplitude_bound"), compiler_options=options)
-        compiled = fn.lower(params, schedule, state, n_max=n_max, amplitude_bound=amplitude_bound).compile()
-        _COMPILED[key] = compiled
+        leaves, treedef = jax.tree.flatten(params)
+        specs = [jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in (*leaves, *schedule, state)]
+        n_leaves, n_sched = len(leaves), len(schedule)
+
+        def program(xs):  # over plain lists, as a saved trace's inputs must be (:mod:`.traces`)
+            p = jax.tree.unflatten(treedef, xs[:n_leaves])
+            return _branches_program(p, tuple(xs[n_leaves:n_leaves + n_sched]), xs[-1], n_max, amplitude_bound)
+
+        run = traces.compile_program("branches", program, (specs,), static=(str(treedef), n_sched, n_max, amplitude_bound),
+                                     options=options)
+        compiled = _COMPILED[key] = lambda p, sched, state: run([*jax.tree.leaves(p), *sched, state])
     return compiled
 
 

@@ -23,12 +23,22 @@ from collections.abc import Iterator
 import jax
 from jax.experimental.compilation_cache import compilation_cache as _jax_cache
 
-__all__ = ["enable_compilation_cache", "default_cache_dir", "compilation_cache", "cache_opted_out"]
+__all__ = ["enable_compilation_cache", "default_cache_dir", "compilation_cache", "cache_opted_out", "active_cache_dir"]
 
 #: Programs that compile faster than this (s) are not written to the cache: JAX's
 #: own default is 1 s, which would leave out the start-state and thermal programs
 #: (fractions of a second each, seconds together).
 MIN_COMPILE_TIME_S = 0.1
+
+#: The directory :func:`enable_compilation_cache` turned on last (None: never, or
+#: :func:`compilation_cache` has turned it off again).
+_ACTIVE: pathlib.Path | None = None
+
+
+def active_cache_dir() -> pathlib.Path | None:
+    """The directory :func:`enable_compilation_cache` turned on, or None. (The saved
+    traces of :mod:`.traces` live in it, and only while JAX still uses it.)"""
+    return _ACTIVE
 
 
 def default_cache_dir() -> pathlib.Path:
@@ -44,15 +54,19 @@ def enable_compilation_cache(path=None) -> pathlib.Path:
     Sets JAX's ``jax_compilation_cache_dir`` (and writes programs that took at least
     :data:`MIN_COMPILE_TIME_S` to compile). The cache is keyed by the program, the
     JAX version and the machine's compile options, so an upgrade or another CPU
-    simply compiles again. Like any compilation cache it is trusted code: keep it
-    in a directory only you can write to. Delete the directory to empty it.
+    simply compiles again. The sweep's traced programs are kept beside them
+    (``traces/``, :mod:`.traces`), so that a later run skips tracing too. Like any
+    compilation cache it is trusted code: keep it in a directory only you can write
+    to. Delete the directory to empty it.
     """
+    global _ACTIVE
     path = pathlib.Path(default_cache_dir() if path is None else path).expanduser().resolve()
     path.mkdir(parents=True, exist_ok=True)
     if jax.config.jax_compilation_cache_dir != str(path):
         _jax_cache.reset_cache()  # a cache already opened elsewhere is closed first
         jax.config.update("jax_compilation_cache_dir", str(path))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_COMPILE_TIME_S)
+    _ACTIVE = path
     return path
 
 
@@ -67,7 +81,9 @@ def compilation_cache(path=None) -> Iterator[pathlib.Path | None]:
     were afterwards (the command line, which may run inside a test or a notebook).
     Yields the directory, or None where it cannot be made (a read-only home: the run
     goes on without the cache)."""
+    global _ACTIVE
     before = {k: getattr(jax.config, k) for k in ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs")}
+    active_before = _ACTIVE
     try:
         path = enable_compilation_cache(path)
     except OSError:
@@ -79,3 +95,4 @@ def compilation_cache(path=None) -> Iterator[pathlib.Path | None]:
             _jax_cache.reset_cache()
         for key, value in before.items():
             jax.config.update(key, value)
+        _ACTIVE = active_before
