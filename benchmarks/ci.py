@@ -228,7 +228,7 @@ def main(argv=None) -> int:
               f"{ratios[f'engine_over_plain_jax_{b}']:9.2f} {measure['warm_compile_s'][f'engine_{b}']:11.2f}s")
     print(f"engine compile, batch 1 (the main job's shape): cold {cold['engine_1']:.1f} s (empty cache), "
           f"warm {measure['warm_compile_s']['engine_1']:.2f} s (a fresh process, programs from the cache: "
-          f"tracing and loading)")
+          f"saved traces read, their calls loaded)")
     if two is not None:
         print(f"two cores, batch {TWO_CORE_BATCH}, default threads ({two['default_threads']}): "
               f"{max(two['rates']['default']):.3e} = {ratios['two_cores_over_one_thread']:.2f}x one thread, "

@@ -65,10 +65,10 @@ def _fine_continuation(ds, start_speed, direction, stop_speed):
         one = take_members(params, [0])
         one = jax.tree.map(lambda x: x[0], one)
         carry = (jnp.asarray(state[:16]), jnp.asarray(state[16:]), jnp.zeros((), jnp.int32))
-        # beside a copy of itself, as every lone member runs (a vmap of one rounds
-        # differently, and the lower branches rattle and amplify rounding)
-        pair = jax.tree.map(lambda x: jnp.stack([x, x]), (one, arrays, carry))
-        _, out = jax.jit(jax.vmap(lambda p, a, c: run_branch(p, a, int(one.bearing.Nb), 1e-3, c)))(*pair)
+        # a vmap of one, as every lone member runs (it rounds as in a batch: the lower
+        # branches rattle and amplify rounding, so the arithmetic must be the same)
+        lone = jax.tree.map(lambda x: jnp.stack([x]), (one, arrays, carry))
+        _, out = jax.jit(jax.vmap(lambda p, a, c: run_branch(p, a, int(one.bearing.Nb), 1e-3, c)))(*lone)
     return speeds, np.asarray(out[2][0])
 
 
@@ -98,7 +98,12 @@ def test_refined_width_and_record(coarse_sweep, refined):
     for region in ("A", "B"):
         a, c = refined.sel(region=region), coarse.sel(region=region)
         assert float(a.bistable_width) == pytest.approx(float(a.omega_up) - float(a.omega_down))
-        assert float(a.bistable_width_uncertainty) == pytest.approx(FINE)
+        # each jump within whole fine steps (one, or a few where it is composite),
+        # inside the coarse bracket's half-width; the width's the sum of both
+        halves = [float(a[f"omega_{d}_uncertainty"]) for d in ("up", "down")]
+        for half in halves:
+            assert FINE / 2 <= half <= 5.0 and (2 * half / FINE) == pytest.approx(round(2 * half / FINE))
+        assert float(a.bistable_width_uncertainty) == pytest.approx(sum(halves))
         assert float(a.jump_up) > 0 and float(a.jump_down) > 0
         for name in ("omega_up", "omega_down"):  # within the coarse interval the jump spans, or next to it
             assert abs(float(a[name]) - float(c[name])) <= 10.0 + FINE
@@ -183,7 +188,7 @@ def test_a_zip_study_and_a_batch_are_refined_point_by_point():
 
 
 def test_a_refine_job_does_not_depend_on_its_batch(coarse_sweep):
-    """A branch continued alone (beside a copy of itself) and inside a batch of 41
+    """A branch continued alone (a vmap of one) and inside a batch of 41
     with other parameters and starting states: bitwise the same outputs, as a sweep's
     member is (so a study's refine batch refines a point as its lone refine does)."""
     from dualrotor_jax._engine.branches import continue_branches

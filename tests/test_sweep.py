@@ -66,7 +66,8 @@ def test_members_last_layout_agrees(members):
 
 def test_a_member_does_not_depend_on_its_batch(members):
     """The same member at different positions of batches of different sizes (vmap
-    and members last, padded shards) and alone through ``dj.sweep``: bitwise equal.
+    and members last, padded shards) and alone through ``dj.sweep`` (a vmap of one,
+    since #16 without a copy beside it): bitwise equal.
     The one exception is opt-in: ``batch_invariant=False`` integrates a lone member
     by a faster program that agrees to rounding only."""
     target = members[2]

@@ -81,9 +81,9 @@ _START_LOCK = threading.Lock()
 #: (``benchmarks/README.md``, #16; the settle step alone:
 #: ``benchmarks/experiments/roller_sum.py``). The two round the window statistics
 #: differently (by an ulp: the end states agree bitwise), so a study never mixes them.
-#: A vmap of *one* member XLA simplifies to other arithmetic (about 1e-12 apart): a
-#: lone member is therefore integrated beside a copy of itself unless
-#: ``batch_invariant=False``.
+#: A vmap of *one* member rounds as any other vmap (the roller pitch is computed behind
+#: a barrier, :func:`~dualrotor_jax._physics.bearing.roller_geometry`; until #16 a lone
+#: member ran beside a copy of itself, 1.5x its time).
 LAYOUTS = ("vmap", "members-last")
 
 #: Members-last shards hold a multiple of :data:`SHARD_LANES` members and at least
@@ -113,10 +113,11 @@ FAST_CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512}
 
 _COMPILED: dict = {}
 
-#: Members per thread below which a batch is not split: vmapped shards of 2 or more
-#: round like any other, and two threads already pay off there (one settle-heavy
-#: sweep on 2 cores: 1.35x one thread at 4 members, 1.6x at 10, 1.7x at 20).
-MIN_MEMBERS_PER_THREAD = 2
+#: Members per thread below which a batch is not split: vmapped shards of any size
+#: round alike, and two threads pay off from two members (one settle-heavy sweep on
+#: 2 cores: 1.35x one thread at 4 members, 1.6x at 10, 1.7x at 20; two lone members
+#: on two threads against both in one vmap: see ``benchmarks/README.md``).
+MIN_MEMBERS_PER_THREAD = 1
 
 #: Larger batches are integrated in shards of at most this many members, one after
 #: another on each thread: the step's working set then stays in cache (members last,
@@ -195,18 +196,28 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
     return start[0], sweep
 
 
-def _on_leaves(compiled):
-    """``compiled`` (a program over the parameters' leaves) called with a ``Params``."""
-    return lambda params, *args: compiled(jax.tree.leaves(params), *args)
+class _on_leaves:  # noqa: N801 - used as a function
+    """``compiled`` (a program over the parameters' leaves) called with a ``Params``;
+    ``as_text()`` is the compiled program's."""
+
+    def __init__(self, compiled):
+        self.compiled = compiled
+
+    def __call__(self, params, *args):
+        return self.compiled(jax.tree.leaves(params), *args)
+
+    def as_text(self) -> str:
+        return self.compiled.as_text()
 
 
 def shard_size(size: int, n: int, layout: str, batch_invariant: bool = True) -> int:
     """Members per shard for ``size`` members split ``n`` ways: ``vmap``, an equal
-    share (at least 2 where ``batch_invariant``); members last, a multiple of
-    :data:`SHARD_LANES`, at least :data:`MIN_SHARD_MEMBERS`."""
+    share; members last, a multiple of :data:`SHARD_LANES`, at least
+    :data:`MIN_SHARD_MEMBERS`."""
+    del batch_invariant  # a vmap of one rounds like any other (:data:`LAYOUTS`)
     per = -(-size // n)
     if layout == "vmap":
-        return max(per, 2) if batch_invariant else per
+        return per
     return max(MIN_SHARD_MEMBERS, -(-per // SHARD_LANES) * SHARD_LANES)
 
 
@@ -249,10 +260,9 @@ def integrate_batch(
     member's result is bitwise the same in every batch, whatever its size, split and
     the member's position, companions and their steps (tested).
 
-    ``batch_invariant`` (default True): a lone member is integrated beside a copy of
-    itself (vmap of 2), because a vmap of one member rounds differently (about
-    1e-12), and XLA's YNNPACK fusions are off. ``False`` takes the faster lone path
-    and YNNPACK, with results that agree with the invariant ones to rounding only.
+    ``batch_invariant`` (default True): XLA's YNNPACK fusions are off (they round the
+    roller sums of shards above ~200 members differently). ``False`` turns them on,
+    faster there, with results that agree with the invariant ones to rounding only.
     ``layout`` (:data:`LAYOUTS`; default ``"vmap"``) and ``min_members_per_thread`` are
     private seams for the tests and benchmarks.
 

@@ -7,10 +7,9 @@ takes a batch of such starting points, each with its own parameters and its own
 speed schedule (the fine speeds across one jump), and runs every branch through the
 same speed step as the sweep (:func:`~dualrotor_jax._engine.continuation.run_branch`:
 settle window, then the record window's statistics). The branches are ``vmap``-ed
-(members first), each with its own speeds and windows; a lone branch runs beside a
-copy of itself, as a lone member of a sweep does (a vmap of one rounds differently,
-``_engine/batched.py``). One compiled program per shape (branches, speeds, roller
-padding).
+(members first), each with its own speeds and windows; a lone branch rounds as it
+would in a batch, as a lone member of a sweep does (``_engine/batched.py``). One
+compiled program per shape (branches, speeds, roller padding).
 """
 
 from __future__ import annotations
@@ -102,8 +101,6 @@ def continue_branches(params: Params, schedules: dict, state: np.ndarray, config
     )
     state = np.asarray(state, np.float64)
     (n,) = params.batch_shape
-    if n == 1:  # beside a copy of itself (see the module docstring)
-        params, sched, state = jax.tree.map(lambda x: np.concatenate([np.asarray(x)] * 2), (params, sched, state))
     compiled = _compiled(params, sched, state, n_max, float(config.amplitude_bound))
     out = jax.block_until_ready(compiled(params, sched, state))
     return {name: np.asarray(v)[:n] for name, v in zip(SPEED_OUTPUTS, out)}

@@ -54,7 +54,11 @@ def roller_geometry(Nb, n_max: int) -> RollerGeometry:
     """
     Nb = jnp.asarray(Nb)
     k = jnp.arange(n_max).reshape((n_max,) + (1,) * Nb.ndim)
-    angle = 2.0 * jnp.pi * k / Nb
+    # k times the angular pitch 2 pi / Nb, the pitch behind a barrier: left to itself
+    # XLA rewrites ``2 pi k / Nb`` differently for a lone member (Nb a broadcast scalar:
+    # k (2 pi (1 / Nb))) than for a batch, an ulp apart at some rollers, and a lone
+    # member would then not be integrated as it is in a batch
+    angle = k * jax.lax.optimization_barrier(2.0 * jnp.pi / Nb)
     return RollerGeometry(cos=jnp.cos(angle), sin=jnp.sin(angle), active=k < Nb)
 
 

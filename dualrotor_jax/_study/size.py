@@ -70,10 +70,12 @@ def check_size(mode: str, axes: Sequence[StudyAxis], n_speeds: int) -> tuple[int
 
 
 #: Conservative engine rates (member-steps/s, one core) by chunk size: half of those
-#: measured on the project's 2-core CPU (README "Performance": 3.0e5 at 1 member,
-#: 1.0e6 at 64, 1.7e6 at 512), so that the estimate errs long.
-_RATES = ((1, 1.5e5), (64, 5e5), (512, 8.5e5))
-#: Seconds to compile the engine, once per process (README: 11-14 s), with margin.
+#: measured on the project's 2-core CPU with the package's windows (18 Dec 2026, #16:
+#: 3.5e5 for a lone member beside its copy, the main job; 9.5e5 at 64; 1.1e6 at 512),
+#: so that the estimate errs long.
+_RATES = ((1, 1.75e5), (64, 4.75e5), (512, 5.5e5))
+#: Seconds to compile the engine, once per process, cold (README: 10-14 s), with
+#: margin; a shape compiled before loads from the cache in about a second.
 _COMPILE_S = 20.0
 
 
@@ -101,7 +103,7 @@ class RuntimeEstimate:
             f"{self.members} dynamic member(s) x {self.n_speeds} speeds x 2 directions, up to "
             f"{self.steps_per_speed} steps per speed: {self.member_steps:.2g} member-steps, estimated "
             f"{when} to integrate (an estimate on the slow side: {self.rate:.2g} member-steps/s on one "
-            f"idle core, plus {_COMPILE_S:.0f} s to compile)"
+            f"idle core, plus up to {_COMPILE_S:.0f} s to compile)"
         )
 
 

@@ -50,12 +50,11 @@ def sweep(
     batch_invariant : bool
         Every member steps by its own rule and its arithmetic does not depend on the
         batch it is in, so a point's result is bitwise that of the same point in any
-        other sweep or study. A single parameter set is therefore integrated beside
-        a copy of itself (1.56x the time of one alone, measured before the roller sum
-        became one reduction), and batches without XLA's YNNPACK fusions.
-        ``False`` takes the faster programs, whose results agree with the invariant
-        ones to rounding (~1e-14 to 1e-12 relative at regular points, more where the
-        bearing rattles) but depend on the batch.
+        other sweep or study. Batches are therefore integrated without XLA's YNNPACK
+        fusions (which round the roller sums of large shards differently).
+        ``False`` turns them on, faster for large batches, with results that agree
+        with the invariant ones to rounding (~1e-14 to 1e-12 relative at regular
+        points, more where the bearing rattles) but depend on the batch.
 
     Returns
     -------
