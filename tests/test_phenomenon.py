@@ -24,19 +24,24 @@ def test_bistable_interval_with_jumps(default_sweep_coarse, region):
     differ = inside & (rel > 0.3)
     # A branch whose window halves differ by more than 30 % at a speed holds the
     # jump's transient itself (not settled within the window; its statistics depend
-    # on rounding), so that speed does not place that branch's jump.
+    # on rounding), so that speed does not place that branch's jump, nor is the jump
+    # measured from it: each jump is measured between the settled speeds on its sides.
     up_settled, down_settled = ds.window_variation.values < 0.3
     assert differ.any(), f"region {region}: run-up and run-down never differ by 30 %"
     # the run-up is the high branch there: it jumps down at the top of the interval
     top = np.flatnonzero(differ & up_settled)[-1]
     assert up[top] > down[top]
-    drop = up[top] - up[top + 1]
+    after = top + 1 + np.flatnonzero(up_settled[top + 1:])[0]
+    drop = up[top] - up[after]
     assert drop > 0.3 * up[top] and drop > 100.0, f"region {region}: no abrupt run-up jump ({drop:.0f} N)"
     # the run-down is the low branch: it jumps up at the bottom of the interval
     bottom = np.flatnonzero(differ & down_settled)[0]
-    rise = down[bottom - 1] - down[bottom]
-    assert rise > 0.3 * down[bottom - 1] and rise > 100.0, f"region {region}: no abrupt run-down jump ({rise:.0f} N)"
-    assert w[bottom] < w[top] + 1e-9 and lo <= w[bottom - 1] and w[top + 1] <= hi
+    before = np.flatnonzero(down_settled[:bottom])[-1]
+    rise = down[before] - down[bottom]
+    assert rise > 0.3 * down[before] and rise > 100.0, f"region {region}: no abrupt run-down jump ({rise:.0f} N)"
+    # within the region, each across at most one unsettled speed (the jump's own)
+    assert w[bottom] < w[top] + 1e-9 and lo <= w[before] and w[after] <= hi
+    assert after - top <= 2 and bottom - before <= 2
 
 
 def test_branches_agree_outside_the_loops(default_sweep_coarse):
