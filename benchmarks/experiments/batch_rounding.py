@@ -3,9 +3,10 @@
 Integrates one target member at different positions of batches of different sizes,
 beside companions with other speed ratios and roller numbers (so other steps), in
 both layouts, and says which results agree bitwise with the target alone through
-``dj.sweep``. Then times what the invariance costs: a lone member integrated alone
-(``batch_invariant=False``) against beside a copy of itself (the default), and a
-512-member shard with and without XLA's YNNPACK fusions. Short windows; a few
+``dj.sweep``. Then times what the invariance costs: a lone member with
+``batch_invariant=False`` against the default (since #16's session 7 the same program
+but for the compiler options, so about 1x), and a 512-member shard with and without
+XLA's YNNPACK fusions. Short windows; a few
 minutes on 2 cores.
 
     .venv/bin/python benchmarks/experiments/batch_rounding.py
@@ -23,8 +24,11 @@ engine does about each cause:
 3. Scalar code. For a few members XLA emits scalar loops, and for a shard that is no
    whole number of 8-lane vectors a scalar remainder: both round differently.
    Members-last shards are padded to a multiple of 8, at least 16.
-4. A vmap of one member is simplified by XLA to other arithmetic (~1e-12); vmaps of
-   2 or more agree with members last. A lone member runs beside a copy of itself.
+4. A vmap of one member rounded differently (~1e-12). Until #16 a lone member ran
+   beside a copy of itself; the cause was XLA rewriting the roller pitch
+   ``2 pi k / Nb`` differently where ``Nb`` is a broadcast of one member (18 Dec 2026),
+   and the pitch is now computed behind an optimization barrier
+   (``_physics/bearing.py``): a vmap of one is bitwise any batch.
 
 With all four, every case below agrees bitwise.
 """
@@ -88,7 +92,7 @@ def cost() -> None:
                      + make_schedule(dj.stack_params(one), SPEEDS, CONFIG)["n_record"][:, 0]).sum())
     fast = _best(lambda: _run(one, batch_invariant=False, threads=1))
     pair = _best(lambda: _run(one, threads=1))
-    print(f"one member: alone {steps / fast:.3g}, beside a copy {steps / pair:.3g} member-steps/s "
+    print(f"one member: batch_invariant=False {steps / fast:.3g}, default {steps / pair:.3g} member-steps/s "
           f"({pair / fast:.2f}x the time)")
     members = [dj.default_params(e1=e) for e in np.linspace(3e-6, 6e-6, 512)]
     options = dict(batched.CPU_COMPILER_OPTIONS)
