@@ -168,7 +168,7 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
     if start is None or sweep is None:
         options = (CPU_COMPILER_OPTIONS if batch_invariant else FAST_CPU_COMPILER_OPTIONS) if backend == "cpu" else None
         leaves, treedef = jax.tree.flatten(shard)
-        leaves = [jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in leaves]
+        leaves = traces.spec(leaves)
         with progress.compiling():
             if start is None:
                 # over the parameters' leaves (an exported program's inputs are plain
@@ -177,7 +177,7 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
                 compiled = traces.compile_program(
                     "start", lambda xs: _start_program(jax.tree.unflatten(treedef, xs), n_max), (leaves,),
                     static=(str(treedef), n_max), options=options)
-                carry_spec = jax.tree.map(lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype), compiled.out_info)
+                carry_spec = traces.spec(compiled.out_info)
                 start = _COMPILED[shape] = (_on_leaves(compiled), carry_spec)
             carry = start[1]
             static = (str(treedef), n_max, amplitude_bound, layout, orders)
@@ -186,12 +186,9 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
                 return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound, layout,
                                           reports, orders)
 
-            sched_spec = tuple(jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in sched)
-            if reports:  # progress callbacks: not exportable, compiled afresh each process
-                compiled = jax.jit(program, compiler_options=options).lower(leaves, sched_spec, carry).compile()
-            else:
-                compiled = traces.compile_program("sweep", program, (leaves, sched_spec, carry), static=static,
-                                                  options=options)
+            # progress callbacks (``reports``) are not exportable: compiled afresh each process
+            compiled = traces.compile_program("sweep", program, (leaves, traces.spec(tuple(sched)), carry), static=static,
+                                              options=options, save=not reports)
             sweep = _COMPILED[key] = _on_leaves(compiled)
     return start[0], sweep
 
@@ -210,11 +207,10 @@ class _on_leaves:  # noqa: N801 - used as a function
         return self.compiled.as_text()
 
 
-def shard_size(size: int, n: int, layout: str, batch_invariant: bool = True) -> int:
+def shard_size(size: int, n: int, layout: str) -> int:
     """Members per shard for ``size`` members split ``n`` ways: ``vmap``, an equal
-    share; members last, a multiple of :data:`SHARD_LANES`, at least
-    :data:`MIN_SHARD_MEMBERS`."""
-    del batch_invariant  # a vmap of one rounds like any other (:data:`LAYOUTS`)
+    share (a vmap of one rounds like any other, :data:`LAYOUTS`); members last, a
+    multiple of :data:`SHARD_LANES`, at least :data:`MIN_SHARD_MEMBERS`."""
     per = -(-size // n)
     if layout == "vmap":
         return per
@@ -286,7 +282,7 @@ def integrate_batch(
     if layout not in LAYOUTS:
         raise ValueError(f"layout: {layout!r} is not 'vmap' or 'members-last'.")
     n = max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD))
-    shards = _shards(batch, sched, shard_size(size, n, layout, batch_invariant))
+    shards = _shards(batch, sched, shard_size(size, n, layout))
     orders = tracked_orders(config.orders) if orders is None else tuple(orders)
     start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), layout, orders,
                                       batch_invariant)

@@ -54,7 +54,7 @@ def _compiled(params, schedule, state, n_max: int, amplitude_bound: float):
         # the sweep's options: the same arithmetic as the sweep, in a batch of any size
         options = CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else None
         leaves, treedef = jax.tree.flatten(params)
-        specs = [jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in (*leaves, *schedule, state)]
+        specs = traces.spec([*leaves, *schedule, state])
         n_leaves, n_sched = len(leaves), len(schedule)
 
         def program(xs):  # over plain lists, as a saved trace's inputs must be (:mod:`.traces`)

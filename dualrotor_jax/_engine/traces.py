@@ -34,7 +34,7 @@ import numpy as np
 
 from . import cache
 
-__all__ = ["compile_program", "trace_dir", "TRACES_FOLDER"]
+__all__ = ["compile_program", "trace_dir", "spec", "TRACES_FOLDER"]
 
 #: The folder inside the compilation cache that holds the exported programs.
 TRACES_FOLDER = "traces"
@@ -71,9 +71,18 @@ def _code_fingerprint() -> str:
     return h.hexdigest()
 
 
+def spec(tree):
+    """``tree`` with every array replaced by its ``jax.ShapeDtypeStruct`` (what
+    :func:`compile_program` lowers for)."""
+    def one(x):
+        return jax.ShapeDtypeStruct(np.shape(x), x.dtype if hasattr(x, "dtype") else np.asarray(x).dtype)
+
+    return jax.tree.map(one, tree)
+
+
 def _spec(args) -> str:
-    leaves, treedef = jax.tree.flatten(args)
-    return repr((str(treedef), [(np.shape(x), np.dtype(getattr(x, "dtype", np.asarray(x).dtype)).str) for x in leaves]))
+    leaves, treedef = jax.tree.flatten(spec(args))
+    return repr((str(treedef), [(x.shape, np.dtype(x.dtype).str) for x in leaves]))
 
 
 def _key(name: str, static, args, options) -> str:
@@ -117,18 +126,18 @@ def _named(fn, name: str):
     return program
 
 
-def compile_program(name: str, fn, args: tuple, *, static=(), options=None):
+def compile_program(name: str, fn, args: tuple, *, static=(), options=None, save: bool = True):
     """``fn(*args)`` compiled with ``options`` (XLA compiler options): through a saved
-    trace where :func:`trace_dir` is set, else directly.
+    trace where :func:`trace_dir` is set and ``save``, else directly.
 
     ``fn`` takes its static configuration by closure and ``static`` names it (part
     of the key, with ``name``); ``args`` are the inputs (arrays or
     ``jax.ShapeDtypeStruct``; pytrees of tuples and lists only, as an exported
     program's signature must be). Programs with host callbacks cannot be exported:
-    compile those directly.
+    pass ``save=False`` for those.
     """
     global EXPORTED, LOADED
-    folder = trace_dir()
+    folder = trace_dir() if save else None
     if folder is None:
         return jax.jit(_named(fn, name), compiler_options=options).lower(*args).compile()
     path = folder / f"{name}-{_key(name, static, args, options)}.jaxexport"
