@@ -39,9 +39,12 @@ def test_bistable_interval_with_jumps(default_sweep_coarse, region):
     before = np.flatnonzero(down_settled[:bottom])[-1]
     rise = down[before] - down[bottom]
     assert rise > 0.3 * down[before] and rise > 100.0, f"region {region}: no abrupt run-down jump ({rise:.0f} N)"
-    # within the region, each across at most one unsettled speed (the jump's own)
+    # within the region, each across at most two unsettled speeds: the jump's own
+    # transient, and where the low branch rattles next to it, a speed whose window
+    # halves differ by a little over 30 % (at the defaults B's run-down low branch
+    # scatters by 20-38 % at 820-940 rad/s; which speed crosses 30 % is rounding)
     assert w[bottom] < w[top] + 1e-9 and lo <= w[before] and w[after] <= hi
-    assert after - top <= 2 and bottom - before <= 2
+    assert after - top <= 3 and bottom - before <= 3
 
 
 def test_branches_agree_outside_the_loops(default_sweep_coarse):

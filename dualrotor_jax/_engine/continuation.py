@@ -35,9 +35,9 @@ import jax
 import jax.numpy as jnp
 
 from .._params.groups import Params
-from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case
+from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case, unbalance_sincos
 from .orders import N_PER_ORDER, ORDER_OUTPUTS, order_results, order_tally
-from .rk4 import RK4, TallyRK4
+from .rk4 import RK4, Forced, TallyRK4
 from .progress import speed_done
 from .status import Status
 from .steps import UnitSteps
@@ -88,18 +88,51 @@ def phase_rates(case):
     return jnp.stack(jnp.broadcast_arrays(case.omega1, case.omega2, case.omega_c))
 
 
-def state_field(tau, y, args):
-    """Eq. (1) in step time: ``dy/dtau = dt f(tau dt, y)`` (args ``(case, dt)``)."""
+def _field_args(args):
+    """``((case, dt), trig)`` of a field's args: ``(case, dt)`` alone (``trig`` None),
+    or with the unbalance angles' sines and cosines at the stage's time, ``((case, dt),
+    trig)`` (from the solver's :func:`unbalance_forcing`)."""
+    if isinstance(args[0], tuple):
+        return args
+    return args, None
+
+
+def unbalance_forcing(tau, args):
+    """The forcing of every window (:class:`~.rk4.RK4`'s ``forcing``): the sines and
+    cosines of the unbalance angles phi1, phi2
+    (:func:`~dualrotor_jax._physics.rotor.unbalance_sincos`) at step times ``tau``
+    (shape ``(k,)``), each of shape ``(k, 2, *batch)``.
+
+    Computed once per step and carried to the next step's stages: 1.3-2x the step's
+    speed (#16; the most at one member, whose step is a chain of small kernels, each
+    of which recomputed the sines and cosines). The cage angle's sine and cosine are
+    not carried but computed where the bearing rotates into the cage frame: carried,
+    they reached that rotation as loaded inputs whose multiply-adds LLVM contracted
+    into FMAs differently for a lone member than in a batch (an ulp per step, found
+    with ``--xla_cpu_max_isa=AVX``, which has no FMA), and a member would no longer
+    be integrated alike alone and in any batch (``tests/test_sweep.py``).
+    """
     case, dt = args
-    return dt * rotor_vector_field(tau * dt, y, case)
+    sin, cos = zip(*(unbalance_sincos(case, tau[j] * dt) for j in range(tau.shape[0])))
+    return jnp.stack(sin), jnp.stack(cos)
 
 
-def _record_integrands(tau, y, case, dt):
+def state_field(tau, y, args):
+    """Eq. (1) in step time: ``dy/dtau = dt f(tau dt, y)`` (args ``(case, dt)``, or
+    ``((case, dt), trig)`` with the unbalance angles' sines and cosines at ``tau``)."""
+    if isinstance(y, Forced):  # diffrax's structure checks see the carried state whole
+        return Forced(state_field(tau, y.y, args), jax.tree.map(jnp.zeros_like, y.forcing))
+    (case, dt), trig = _field_args(args)
+    return dt * rotor_vector_field(tau * dt, y, case, trig)
+
+
+def _record_integrands(tau, y, case, dt, trig=None):
     """:func:`state_field` at step time ``tau`` and state ``y`` (shape ``(16, *batch)``),
     and the record window's integrands there, times ``dt``: Fx, Fy, Fx^2, Fy^2, x1, y1, x1^2, y1^2, x2, y2,
     x2^2, y2^2 and the loaded rollers (Eq. 3), and the six signals of order tracking
-    ``(x1, y1, x2, y2, Fx, Fy)``."""
-    dq, Fx, Fy, n_contact = rotor_rhs(tau * dt, y, case)
+    ``(x1, y1, x2, y2, Fx, Fy)``. ``trig``: the unbalance angles' sines and cosines
+    at ``tau``, where known."""
+    dq, Fx, Fy, n_contact = rotor_rhs(tau * dt, y, case, trig)
     # as whole arrays, not row by row: XLA:CPU then fuses them into a few loops (41
     # rows stacked one by one were ~40 fusions per step, each a kernel launch)
     pairs = jnp.stack(jnp.broadcast_arrays(Fx, Fy, y[0], y[1], y[4], y[5])).reshape((3, 2) + Fx.shape)
@@ -127,10 +160,10 @@ def record_tally(orders=()):
     order_rate = order_tally(orders) if orders else None
 
     def rate(tau0, y, args):
-        case, dt = args
-        field, integrand, signals = _record_integrands(tau0, y, case, dt)
+        (case, dt), trig = _field_args(args)
+        field, integrand, signals = _record_integrands(tau0, y, case, dt, trig)
         if order_rate is not None:
-            integrand = jnp.concatenate([integrand, order_rate(tau0, signals, args)])
+            integrand = jnp.concatenate([integrand, order_rate(tau0, signals, (case, dt))])
         return field, integrand
 
     return rate
@@ -140,6 +173,8 @@ def _record_field(tau, y, args):
     """:func:`state_field` on the state of the record window's ``(state, integrals)``
     (its integrals are :class:`TallyRK4`'s, whose stages see the state alone;
     diffrax's structure checks see the pair)."""
+    if isinstance(y, Forced):
+        return Forced(_record_field(tau, y.y, args), jax.tree.map(jnp.zeros_like, y.forcing))
     if isinstance(y, tuple):
         return state_field(tau, y[0], args), jnp.zeros_like(y[1])
     return state_field(tau, y, args)
@@ -157,27 +192,38 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
     steps, ``tau = t / dt``) from ``y0``; the diffrax solution (default: the end
     state only). Shared by the sweep and by the operating-point analysis.
     ``solver``: :class:`RK4` by default (the record window's order tracking passes
-    a :class:`TallyRK4`). ``n_steps`` and ``dt`` may be arrays over members (members
-    last): the window then runs to the largest count, each member held after its own
-    (the solver's ``until``)."""
-    solver = RK4() if solver is None else solver
+    a :class:`TallyRK4`), with :func:`unbalance_forcing` (the unbalance angles' sines
+    and cosines computed once per step and carried to the next one's stages)
+    where the solver has no forcing of its own. ``n_steps`` and ``dt`` may be arrays
+    over members (members last): the window then runs to the largest count, each
+    member held after its own (the solver's ``until``). The solution's ``ys`` are the
+    field's states (the forcing the solver carried is dropped)."""
+    solver = RK4(forcing=unbalance_forcing) if solver is None else solver
     per_member = jnp.ndim(n_steps) > 0
     if per_member:
         solver = eqx.tree_at(lambda s: s.until, solver, n_steps, is_leaf=lambda x: x is None)
-    return diffrax.diffeqsolve(
+    t0 = jnp.zeros((), jnp.result_type(dt)) if per_member else jnp.zeros_like(dt)
+    args = (case, dt)
+    if solver.forcing is not None:
+        y0 = Forced(y0, solver.stage_forcing(t0, args))
+    sol = diffrax.diffeqsolve(
         diffrax.ODETerm(field),
         solver,
-        t0=jnp.zeros((), jnp.result_type(dt)) if per_member else jnp.zeros_like(dt),
+        t0=t0,
         t1=jnp.max(n_steps) if per_member else n_steps,
         dt0=None,  # steps of 1 (UnitSteps): no traced dt0, whose check is a host callback
         y0=y0,
-        args=(case, dt),
+        args=args,
         saveat=diffrax.SaveAt(t1=True) if saveat is None else saveat,
         stepsize_controller=UnitSteps(),
         adjoint=diffrax.ForwardMode(),
         max_steps=None,
         throw=False,
     )
+    if solver.forcing is not None:
+        ys = jax.tree.map(lambda f: f.y, sol.ys, is_leaf=lambda x: isinstance(x, Forced))  # per SubSaveAt
+        sol = eqx.tree_at(lambda s: s.ys, sol, ys)
+    return sol
 
 
 def _window(field, y0, n_steps, dt, case, solver=None):
@@ -198,7 +244,7 @@ def _record_window(y, zeros, n_half, dt_record, case, orders):
     half a step of the integrand at the end, minus half a step of it at the start
     (where a member's steps are done, its end is its own last step)."""
     rate = record_tally(orders)
-    solver = TallyRK4(tally_rate=rate)
+    solver = TallyRK4(tally_rate=rate, forcing=unbalance_forcing)
     (y_end, tally), steps, fail = _window(_record_field, (y, zeros), n_half, dt_record, case, solver)
     args = (case, dt_record)
     tally = tally + 0.5 * (rate(n_half, y_end, args)[1] - rate(jnp.zeros_like(n_half), y, args)[1])

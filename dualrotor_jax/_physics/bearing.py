@@ -149,7 +149,12 @@ def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry) -> tupl
     # One reduction over the rollers (the leading axis) of both products, stacked on
     # the next axis: XLA:CPU then evaluates the Hertz power once per roller, where two
     # reductions would each recompute it (``benchmarks/experiments/roller_sum.py``).
-    fu, fv = Kb * jnp.sum(jnp.stack([p * rc, p * rs], axis=1), axis=0)
+    # Kb scales each sum after the reduction: ``Kb * sum(...)`` lets XLA fuse the
+    # reduction into the multiply's loop, which evaluates it once per *output*
+    # element, i.e. every roller's power twice and the cage angle's sine and cosine
+    # in every roller's term (1.6x the step's time at 64-512 members, #16).
+    fu, fv = jnp.sum(jnp.stack([p * rc, p * rs], axis=1), axis=0)
+    fu, fv = Kb * fu, Kb * fv
     Fx = fu * c - fv * s
     Fy = fu * s + fv * c
     return Fx, Fy, jnp.sum(contact, axis=0, dtype=Fx.dtype)

@@ -28,6 +28,7 @@ __all__ = [
     "rotor_vector_field",
     "rotor_rhs",
     "bearing_displacement",
+    "unbalance_sincos",
     "gravity_equilibrium",
 ]
 
@@ -71,6 +72,14 @@ def speed_case(params: Params, omega1, phase0, n_max: int) -> SpeedCase:
     )
 
 
+def unbalance_sincos(case: SpeedCase, t):
+    """``(sin, cos)`` of the unbalance angles ``phi1, phi2`` at local time ``t`` (s)
+    of the window, ``phi = phase0 + omega t`` (docs/model.md section 1): each of
+    shape ``(2, *batch)`` (``t`` a scalar or one time per member)."""
+    rates = jnp.stack(jnp.broadcast_arrays(case.omega1, case.omega2))
+    return sincos(jnp.asarray(case.phase0)[:2] + rates * t)
+
+
 def bearing_displacement(q, rotor):
     """Relative displacement ``(X, Y)`` (m) of the LP journal against the HP seat at
     the bearing (the bracket terms of Eq. 2's ``delta_k``); ``q`` of shape
@@ -82,11 +91,13 @@ def bearing_displacement(q, rotor):
     return X, Y
 
 
-def rotor_rhs(t, y, case: SpeedCase):
+def rotor_rhs(t, y, case: SpeedCase, trig=None):
     """Eq. (1a)-(1h) solved for the accelerations, with the bearing force of Eq. (2).
 
     ``y`` has shape ``(16, *batch)``; the leaves of ``case`` broadcast against
-    ``batch`` (scalars for one member, ``(members,)`` for a batch).
+    ``batch`` (scalars for one member, ``(members,)`` for a batch). ``trig``
+    (optional): :func:`unbalance_sincos` at ``t``, where the caller has it already
+    (the sweep's steps carry it from step to step, :class:`~dualrotor_jax._engine.rk4.RK4`).
 
     Returns ``(dy/dt, Fx, Fy, n_contact)``: the state derivative (shape ``(16, *batch)``),
     the bearing force on the HP rotor (N) and the number of loaded rollers, so that
@@ -98,17 +109,14 @@ def rotor_rhs(t, y, case: SpeedCase):
     x1, y1, tx, ty, x2, y2, px, py = (q[i] for i in range(N_DOF))
     vx1, vy1, vtx, vty, vx2, vy2, vpx, vpy = (v[i] for i in range(N_DOF))
     w1, w2 = case.omega1, case.omega2
-    phi1 = case.phase0[0] + w1 * t
-    phi2 = case.phase0[1] + w2 * t
     phic = case.phase0[2] + case.omega_c * t
+    (sin1, sin2), (cos1, cos2) = unbalance_sincos(case, t) if trig is None else trig
 
     X, Y = bearing_displacement(q, r)
     Fx, Fy, n_contact = bearing_force(X, Y, phic, b.Kb, b.delta0, case.rollers)
     s = r.l2 - r.l5
     f1 = r.m1 * w1**2 * o.e1
     f2 = r.m2 * w2**2 * o.e2
-    sin1, cos1 = sincos(phi1)
-    sin2, cos2 = sincos(phi2)
 
     # support deflections and velocities (supports 1 and 2 of the LP, 3 of the HP)
     ax1_1, ax1_2 = x1 - ty * r.l1, x1 + ty * r.l2
@@ -151,9 +159,9 @@ def rotor_rhs(t, y, case: SpeedCase):
     return jnp.concatenate([v, accel]), Fx, Fy, n_contact
 
 
-def rotor_vector_field(t, y, case: SpeedCase) -> jax.Array:
+def rotor_vector_field(t, y, case: SpeedCase, trig=None) -> jax.Array:
     """``dy/dt = f(t, y, args)`` of Eq. (1) in diffrax's convention (shape ``(16, *batch)``)."""
-    return rotor_rhs(t, y, case)[0]
+    return rotor_rhs(t, y, case, trig)[0]
 
 
 def _generalised_inertia(rotor):
