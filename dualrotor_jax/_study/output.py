@@ -51,9 +51,11 @@ def check_not_an_input(output: pathlib.Path, inputs) -> None:
             raise InputError(f"output {str(output)!r} is the study file {str(given)!r} itself; choose another -o.")
 
 
-def _state(output: pathlib.Path, digest: str):
+def _state(output: pathlib.Path, digest: str, verify: bool = True):
     """``(state, result)``: ``"absent"``, ``"same"`` (this study's complete, verified
-    result, returned), ``"damaged"`` (this study's, failing its checksums) or ``"other"``."""
+    result, returned), ``"damaged"`` (this study's, failing its checksums) or ``"other"``.
+    ``verify=False``: this study's result is ``"same"`` unread (None), for a run that
+    does not reuse it (reading and checking the main job's file took 1.2 s)."""
     if not output.exists():
         return "absent", None
     try:
@@ -62,6 +64,8 @@ def _state(output: pathlib.Path, digest: str):
         return "other", None
     if attrs.get("dualrotor_schema") != SCHEMA or attrs.get("study_digest") != digest:
         return "other", None
+    if not verify:
+        return "same", None
     try:
         return "same", load(output)
     except ResultFileError:
@@ -116,7 +120,8 @@ class StudyOutput:
                              "until the new result is complete), or --resume to complete this study's interrupted run.")
 
     def _decide(self) -> None:
-        state, result = _state(self.output, self.study.digest())
+        # only --resume reuses a complete result; otherwise it is replaced or refused unread
+        state, result = _state(self.output, self.study.digest(), verify=self.resume)
         if state != "absent" and not self.overwrite:
             if self.resume and state == "same":
                 self.action, self.existing = "complete", result
