@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
+import textwrap
 import time
 
 import numpy as np
@@ -158,19 +159,27 @@ def main() -> None:
         "  (a 4x longer window still moves F_b by 10-20 % there); their band means agree",
         "  to a few per cent. This is physics, not a solver error: `window_variation` in every",
         "  result flags such points.",
-        "- The jump speeds moved by at most one speed step (10 rad/s) for every candidate:",
-        "  within the rule. (The engine before 18 Dec 2026, whose record window integrated its",
-        "  statistics as RK4 states, moved the default's by half a step; the run-down jumps",
-        "  start from rattling lower branches, where such changes move them by a step.)",
+        *_jump_reading(rows),
         "- The default stays at 16 steps per roller-passing period, 0.35 s settle (3.3 HP",
         "  damping time constants 2m/c), 20 LP revolutions: the calibration's settings,",
-        "  whose regular points and band means converge best. The cheaper candidates are not",
-        "  clearly worse and cost 20-25 % less; pass them as a `SweepConfig` (`[solver]` in",
+        "  whose regular points and band means converge best. The cheaper candidates cost",
+        "  20-25 % less; where they hold the rule, pass them as a `SweepConfig` (`[solver]` in",
         "  a study file) for exploratory studies.",
     ]
     pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     pathlib.Path(args.out).write_text("\n".join(lines) + "\n")
     print("wrote", args.out)
+
+
+def _jump_reading(rows) -> list[str]:
+    """The reading's bullet on the jump speeds, from the measured shifts (speed step 10 rad/s)."""
+    within = [r["candidate"] for r in rows if r["max_jump_shift_rad_s"] <= 10.0]
+    beyond = [f"{r['candidate']} ({r['max_jump_shift_rad_s']:g} rad/s)" for r in rows if r["max_jump_shift_rad_s"] > 10.0]
+    text = f"- The jump speeds moved by at most one speed step (10 rad/s) for {', '.join(within) or 'no candidate'}: within the rule"
+    text += f"; by more for {', '.join(beyond)}, which then fails it." if beyond else "."
+    text += (" The run-down jumps start from rattling lower branches, where any change of"
+             " rounding or step moves them by a step or so.")
+    return textwrap.wrap(text, 86, subsequent_indent="  ")
 
 
 if __name__ == "__main__":
