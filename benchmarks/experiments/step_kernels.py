@@ -21,9 +21,11 @@ is bitwise the same alone and in every batch (the engine's batch invariance).
 
     taskset -c 0 .venv/bin/python benchmarks/experiments/step_kernels.py [--steps 2000]
 
-What it showed (19 Dec 2026, the project's 2-core Xeon with AVX-512, jax 0.10.2, one
-pinned core, best of 5; this machine's noise is +-20 % at batch 1): see
-``benchmarks/README.md`` (session 8).
+What it showed (19 Dec 2026, a 2-core AMD EPYC, jax 0.10.2, one pinned core, best of 5;
+the noise is +-20 % at batch 1), member-steps/s at batch 1 / 2 / 64 / 512: package 7.2e5 /
+1.17e6 / 2.09e6 / 2.65e6 (35 kernels per step), kb-inside 3.7e5 / 8.5e5 / 1.37e6 / 1.33e6
+(27), trig-in-stages 7.1e5 / 7.5e5 / 1.98e6 / 1.77e6 (29); every variant bitwise the same
+alone and in every batch. More in ``benchmarks/README.md`` (session 8).
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ def _kb_inside():
 
 
 def _loop_kernels(text: str) -> int:
-    """Fusions and copies in the body of the compiled program's (first) while loop."""
+    """Kernels (fusions and copies) in the body of the compiled program's (first) while loop."""
     comps, cur = {}, None
     for line in text.split("\n"):
         m = re.match(r"^(?:ENTRY )?%(\S+) ", line)
@@ -95,11 +97,15 @@ def measure(variant: str, steps: int):
         case = rotor.speed_case(p, 700.0, phase, 24)
         return continuation._window(continuation.state_field, y, n, dt, case, solver=solver)[0]
 
+    # one set of start states (the first b members of make_batch(n) are those of any
+    # larger batch), so that the check below is about the window alone
+    start = jax.jit(lambda p: continuation.start_state(p, 24)).lower(_common.make_batch(max(BATCHES))).compile(
+        CPU_COMPILER_OPTIONS)
+    y_all, ph_all, _ = start(_common.make_batch(max(BATCHES)))
     ends = {}
     for b in BATCHES:
         batch = _common.make_batch(b)
-        y0, ph0, _ = jax.jit(lambda p: continuation.start_state(p, 24))(batch)
-        args = (batch, y0.T, ph0.T, jnp.full((b,), float(steps)), jnp.full((b,), 2e-5))
+        args = (batch, y_all.T[:b], ph_all.T[:b], jnp.full((b,), float(steps)), jnp.full((b,), 2e-5))
         exe = jax.jit(jax.vmap(one)).lower(*args).compile(CPU_COMPILER_OPTIONS)
         ends[b] = np.asarray(jax.block_until_ready(exe(*args)))
         best = float("inf")
