@@ -103,9 +103,10 @@ def unbalance_forcing(tau, args):
     (:func:`~dualrotor_jax._physics.rotor.unbalance_sincos`) at step times ``tau``
     (shape ``(k,)``), each of shape ``(k, 2, *batch)``.
 
-    Computed once per step and carried to the next step's stages: 1.3-2x the step's
-    speed (#16; the most at one member, whose step is a chain of small kernels, each
-    of which recomputed the sines and cosines). The cage angle's sine and cosine are
+    Computed once per step and carried to the next step's stages, where XLA had
+    recomputed them in every kernel that used them: 1.05-1.6x the settle step's speed,
+    depending on the batch (``benchmarks/experiments/step_kernels.py``, #16). The cage
+    angle's sine and cosine are
     not carried but computed where the bearing rotates into the cage frame: carried,
     they reached that rotation as loaded inputs whose multiply-adds LLVM contracted
     into FMAs differently for a lone member than in a batch (an ulp per step, found
@@ -191,10 +192,10 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
     """One window: ``n_steps`` fixed RK4 steps of ``dt`` seconds of ``field`` (time in
     steps, ``tau = t / dt``) from ``y0``; the diffrax solution (default: the end
     state only). Shared by the sweep and by the operating-point analysis.
-    ``solver``: :class:`RK4` by default (the record window's order tracking passes
-    a :class:`TallyRK4`), with :func:`unbalance_forcing` (the unbalance angles' sines
-    and cosines computed once per step and carried to the next one's stages)
-    where the solver has no forcing of its own. ``n_steps`` and ``dt`` may be arrays
+    ``solver``: ``RK4(forcing=unbalance_forcing)`` by default (the unbalance angles'
+    sines and cosines computed once per step and carried to the next one's stages; the
+    record window passes a :class:`TallyRK4` with the same forcing; a solver without a
+    forcing integrates with every stage computing them itself). ``n_steps`` and ``dt`` may be arrays
     over members (members last): the window then runs to the largest count, each
     member held after its own (the solver's ``until``). The solution's ``ys`` are the
     field's states (the forcing the solver carried is dropped)."""
