@@ -35,6 +35,11 @@ def _axpy(y, *terms):
     return out
 
 
+def _at_stage(forcing, j: int):
+    """The forcing's value at stage time ``STAGE_TIMES[j]`` (a :class:`Forced`'s ``forcing``)."""
+    return jax.tree.map(lambda g: g[j], forcing)
+
+
 class Forced(eqx.Module):
     """The state of a window whose vector field needs a function of time alone (a
     *forcing*, e.g. the sines and cosines of phases linear in time): ``y``, the state
@@ -94,7 +99,7 @@ class RK4(AbstractSolver):
         if forcing is None:
             a0 = a_half = a1 = args
         else:
-            a0, a_half, a1 = ((args, jax.tree.map(lambda g, j=j: g[j], forcing)) for j in range(len(STAGE_TIMES)))
+            a0, a_half, a1 = ((args, _at_stage(forcing, j)) for j in range(len(STAGE_TIMES)))
         k1 = terms.vf_prod(t0, y0, a0, h) if f0 is None else jax.tree.map(lambda v: h * v, f0)
         k2 = terms.vf_prod(half, _axpy(y0, (0.5, k1)), a_half, h)
         k3 = terms.vf_prod(half, _axpy(y0, (0.5, k2)), a_half, h)
@@ -131,7 +136,7 @@ class RK4(AbstractSolver):
     def func(self, terms, t0, y0, args):
         if self.forcing is None:
             return terms.vf(t0, y0, args)
-        return Forced(terms.vf(t0, y0.y, (args, jax.tree.map(lambda g: g[0], y0.forcing))),
+        return Forced(terms.vf(t0, y0.y, (args, _at_stage(y0.forcing, 0))),
                       jax.tree.map(jnp.zeros_like, y0.forcing))
 
 
@@ -157,7 +162,7 @@ class TallyRK4(RK4):
             out = (y1, tally + rate)
         else:  # the tally's rate sees the forcing at the step's start, as the first stage
             (y, tally), forcing = y0.y, y0.forcing
-            f0, rate = self.tally_rate(t0, y, (args, jax.tree.map(lambda g: g[0], forcing)))
+            f0, rate = self.tally_rate(t0, y, (args, _at_stage(forcing, 0)))
             y1, _ = self._stages(terms, t0, t1, y, args, f0=f0, forcing=forcing)
             out = Forced((y1, tally + rate), self._next_forcing(t1, forcing, args))
         out = self._held(t0, out, y0)
