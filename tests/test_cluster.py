@@ -36,6 +36,7 @@ def _same(a, b):
         assert a[name].values.tobytes() == b[name].values.tobytes(), name
 
 
+@pytest.mark.slow  # two worker processes compiling: 35 s on 2 cores (the suite's budget)
 def test_cluster_equals_local_bitwise(client, local, tmp_path):
     remote = dj.run_study(GRID, SPEEDS, config=CHEAP, chunk_size=1, executor=client, output=tmp_path / "c.h5")
     _same(remote, local)

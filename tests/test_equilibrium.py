@@ -12,7 +12,7 @@ from helpers import bearing_force_loop
 def test_hp_weight_balanced_by_k3_and_bearing(overrides):
     p = dj.default_params(**overrides)
     with jax.enable_x64(True):
-        y0, ok = dj.gravity_equilibrium(p, 24)
+        y0, ok = jax.jit(dj.gravity_equilibrium, static_argnums=1)(p, 24)  # one program, not op by op
     assert bool(ok)
     q = np.asarray(y0[:8])
     x1, y1, tx, ty, x2, y2, px, py = q

@@ -11,6 +11,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 
 
+@pytest.mark.slow  # runs the notebook's study in a kernel: 75 s on 2 cores (the suite's budget)
 @pytest.mark.parametrize("name", ["slicing_a_study.ipynb"])
 def test_notebook_executes(name, monkeypatch):
     import nbformat

@@ -8,6 +8,7 @@ import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import dualrotor_jax as dj
 from dualrotor_jax._engine import continuation
@@ -75,6 +76,7 @@ def test_carried_forcing_keeps_fourth_order():
         assert 3.8 < slope < 4.2, (errs, slope)
 
 
+@pytest.mark.slow  # two engine windows compiled (18 s); the two tests above check the solver itself
 def test_engine_window_agrees_with_sines_in_every_stage():
     """A settle window of the engine (unbalance sines carried) and the same window with
     a solver that carries none (every stage computes them) integrate the same steps:

@@ -52,6 +52,7 @@ def test_batch_equals_loop(members):
             np.testing.assert_array_equal(batch_result[var][i], alone[var][0], err_msg=f"{var}, member {i}")
 
 
+@pytest.mark.slow  # a benchmark seam, not a path users run
 def test_members_last_layout_agrees(members):
     """The members-last program (one ODE over the batch; a benchmark seam) integrates
     the same steps: the end states agree bitwise, the window statistics to rounding."""
@@ -64,7 +65,7 @@ def test_members_last_layout_agrees(members):
             np.testing.assert_allclose(last[var], vmapped[var], rtol=1e-13, atol=1e-30, err_msg=var)
 
 
-def test_a_member_does_not_depend_on_its_batch(members):
+def test_a_member_does_not_depend_on_its_batch(members, request):
     """The same member at different positions of batches of different sizes (vmap
     and members last, padded shards) and alone through ``dj.sweep`` (a vmap of one,
     since #16 without a copy beside it): bitwise equal.
@@ -73,7 +74,8 @@ def test_a_member_does_not_depend_on_its_batch(members):
     target = members[2]
     filler = [members[0].replace(e1=e) for e in np.linspace(2e-6, 6e-6, 40)]
     ref = dj.sweep(target, LOW_SPEEDS, config=CHEAP, thermal=False)
-    for n, pos in ((2, 1), (5, 0), (17, 16), (40, 23)):
+    sizes = ((2, 1), (5, 0), (17, 16), (40, 23)) if "slow" in (request.config.getoption("-m") or "") else ((2, 1), (17, 16))
+    for n, pos in sizes:  # a shard of one, padded shards (and, under -m slow, more sizes and positions)
         batch = filler[:n]
         batch[pos] = target
         out = _engine(batch)
@@ -84,14 +86,14 @@ def test_a_member_does_not_depend_on_its_batch(members):
     np.testing.assert_allclose(fast.dynamic_load, ref.dynamic_load, rtol=1e-9)
 
 
-def test_threads_change_no_result(members):
-    """The batch split into shards run concurrently (2 and 3 threads, the last shard
-    padded) gives bitwise the same outputs, and its first members bitwise the results
-    of the smaller batch."""
+def test_threads_change_no_result(members, request):
+    """The batch split into shards run concurrently (2 threads, the last shard padded;
+    3 threads under ``-m slow``) gives bitwise the same outputs, and its first members
+    bitwise the results of the smaller batch."""
     seams = {"min_members_per_thread": 1}
     batch = members * 11 + members[:2]  # 35 members: shards of 18 + 17, or 12 + 12 + 11 (padded)
     one = _engine(batch, threads=1, **seams)
-    for threads in (2, 3):
+    for threads in (2, 3) if "slow" in (request.config.getoption("-m") or "") else (2,):
         split = _engine(batch, threads=threads, **seams)
         for var in one:
             np.testing.assert_array_equal(split[var], one[var], err_msg=f"{var}, {threads} threads")

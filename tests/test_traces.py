@@ -71,6 +71,7 @@ def test_an_unreadable_trace_is_traced_again(tmp_path, monkeypatch):
     _assert_bitwise(again, first)
 
 
+@pytest.mark.slow  # two more compiled shapes (the keys alone: the test below)
 def test_another_shape_or_code_is_another_trace(tmp_path, monkeypatch):
     with compilation_cache(tmp_path) as folder:
         _fresh_process(monkeypatch)
