@@ -65,41 +65,52 @@ def test_members_last_layout_agrees(members):
             np.testing.assert_allclose(last[var], vmapped[var], rtol=1e-13, atol=1e-30, err_msg=var)
 
 
-def test_a_member_does_not_depend_on_its_batch(members, request):
-    """The same member at different positions of batches of different sizes (vmap
-    and members last, padded shards) and alone through ``dj.sweep`` (a vmap of one,
-    since #16 without a copy beside it): bitwise equal.
-    The one exception is opt-in: ``batch_invariant=False`` integrates a lone member
+@pytest.fixture(scope="module")
+def lone_target(members):
+    """``members[2]`` swept alone through ``dj.sweep`` (a vmap of one, since #16 without
+    a copy beside it)."""
+    return dj.sweep(members[2], LOW_SPEEDS, config=CHEAP, thermal=False)
+
+
+# a shard of one member beside another on two threads; padded shards (17: 9 + 8), the
+# member last; under -m slow also a lone shard of 5 and two full shards of 20
+@pytest.mark.parametrize("n, pos", [(2, 1), (17, 16), pytest.param(5, 0, marks=pytest.mark.slow),
+                                    pytest.param(40, 23, marks=pytest.mark.slow)])
+def test_a_member_does_not_depend_on_its_batch(members, lone_target, n, pos):
+    """The same member at different positions of batches of different sizes and
+    alone: bitwise equal."""
+    batch = [members[0].replace(e1=e) for e in np.linspace(2e-6, 6e-6, 40)][:n]
+    batch[pos] = members[2]
+    out = _engine(batch)
+    for var in ("dynamic_load", "amplitude_hp", "end_state"):
+        np.testing.assert_array_equal(out[var][pos], lone_target[var].values, err_msg=f"{var}, batch {n}")
+
+
+def test_batch_invariance_is_opted_out_only_on_request(members, lone_target):
+    """The one exception is opt-in: ``batch_invariant=False`` integrates a lone member
     by a faster program that agrees to rounding only."""
-    target = members[2]
-    filler = [members[0].replace(e1=e) for e in np.linspace(2e-6, 6e-6, 40)]
-    ref = dj.sweep(target, LOW_SPEEDS, config=CHEAP, thermal=False)
-    sizes = ((2, 1), (5, 0), (17, 16), (40, 23)) if "slow" in (request.config.getoption("-m") or "") else ((2, 1), (17, 16))
-    for n, pos in sizes:  # a shard of one, padded shards (and, under -m slow, more sizes and positions)
-        batch = filler[:n]
-        batch[pos] = target
-        out = _engine(batch)
-        for var in ("dynamic_load", "amplitude_hp", "end_state"):
-            np.testing.assert_array_equal(out[var][pos], ref[var].values, err_msg=f"{var}, batch {n}")
-    fast = dj.sweep(target, LOW_SPEEDS, config=CHEAP, thermal=False, batch_invariant=False)
-    assert fast.attrs["batch_invariant"] == "false" and ref.attrs["batch_invariant"] == "true"
-    np.testing.assert_allclose(fast.dynamic_load, ref.dynamic_load, rtol=1e-9)
+    fast = dj.sweep(members[2], LOW_SPEEDS, config=CHEAP, thermal=False, batch_invariant=False)
+    assert fast.attrs["batch_invariant"] == "false" and lone_target.attrs["batch_invariant"] == "true"
+    np.testing.assert_allclose(fast.dynamic_load, lone_target.dynamic_load, rtol=1e-9)
 
 
-def test_threads_change_no_result(members, request):
-    """The batch split into shards run concurrently (2 threads, the last shard padded;
-    3 threads under ``-m slow``) gives bitwise the same outputs, and its first members
-    bitwise the results of the smaller batch."""
-    seams = {"min_members_per_thread": 1}
-    batch = members * 11 + members[:2]  # 35 members: shards of 18 + 17, or 12 + 12 + 11 (padded)
-    one = _engine(batch, threads=1, **seams)
-    for threads in (2, 3) if "slow" in (request.config.getoption("-m") or "") else (2,):
-        split = _engine(batch, threads=threads, **seams)
-        for var in one:
-            np.testing.assert_array_equal(split[var], one[var], err_msg=f"{var}, {threads} threads")
-    small = _engine(members, **seams)
+@pytest.fixture(scope="module")
+def one_thread(members):
+    """35 members (shards of 18 + 17 on 2 threads, 12 + 12 + 11 on 3) on one thread."""
+    return _engine(members * 11 + members[:2], threads=1, min_members_per_thread=1)
+
+
+@pytest.mark.parametrize("threads", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_threads_change_no_result(members, one_thread, threads):
+    """The batch split into shards run concurrently (the last shard padded) gives
+    bitwise the same outputs, and its first members bitwise the results of the
+    smaller batch."""
+    split = _engine(members * 11 + members[:2], threads=threads, min_members_per_thread=1)
+    for var in one_thread:
+        np.testing.assert_array_equal(split[var], one_thread[var], err_msg=f"{var}, {threads} threads")
+    small = _engine(members, min_members_per_thread=1)
     for var in ("dynamic_load", "amplitude_lp", "status"):
-        np.testing.assert_array_equal(one[var][:3], small[var])
+        np.testing.assert_array_equal(one_thread[var][:3], small[var])
 
 
 def test_one_compilation_per_study_shape(members):
