@@ -54,6 +54,7 @@ def test_a_saved_trace_runs_the_same_program(tmp_path, monkeypatch):
     _assert_bitwise(warm, direct)
 
 
+@pytest.mark.slow  # a failure mode, three more compiles (20 s on 2 cores)
 def test_an_unreadable_trace_is_traced_again(tmp_path, monkeypatch):
     with compilation_cache(tmp_path) as folder:
         _fresh_process(monkeypatch)
