@@ -72,8 +72,9 @@ def lone_target(members):
     return dj.sweep(members[2], LOW_SPEEDS, config=CHEAP, thermal=False)
 
 
-# a shard of one member beside another on two threads; padded shards (17: 9 + 8), the
-# member last; under -m slow also a lone shard of 5 and two full shards of 20
+# shards over the default threads (2 here): 2 members as two shards of one; 17 as
+# 9 + 8 (padded), the member last; under -m slow also 5 as 3 + 2 (the member first)
+# and 40 as two full shards of 20
 @pytest.mark.parametrize("n, pos", [(2, 1), (17, 16), pytest.param(5, 0, marks=pytest.mark.slow),
                                     pytest.param(40, 23, marks=pytest.mark.slow)])
 def test_a_member_does_not_depend_on_its_batch(members, lone_target, n, pos):
@@ -94,10 +95,18 @@ def test_batch_invariance_is_opted_out_only_on_request(members, lone_target):
     np.testing.assert_allclose(fast.dynamic_load, lone_target.dynamic_load, rtol=1e-9)
 
 
+def _threads_batch(members):
+    """35 members: shards of 18 + 17 on 2 threads, 12 + 12 + 11 on 3 (the last padded)."""
+    return members * 11 + members[:2]
+
+
+_SPLIT_ANY_BATCH = {"min_members_per_thread": 1}
+
+
 @pytest.fixture(scope="module")
 def one_thread(members):
-    """35 members (shards of 18 + 17 on 2 threads, 12 + 12 + 11 on 3) on one thread."""
-    return _engine(members * 11 + members[:2], threads=1, min_members_per_thread=1)
+    """:func:`_threads_batch` on one thread."""
+    return _engine(_threads_batch(members), threads=1, **_SPLIT_ANY_BATCH)
 
 
 @pytest.mark.parametrize("threads", [2, pytest.param(3, marks=pytest.mark.slow)])
@@ -105,10 +114,10 @@ def test_threads_change_no_result(members, one_thread, threads):
     """The batch split into shards run concurrently (the last shard padded) gives
     bitwise the same outputs, and its first members bitwise the results of the
     smaller batch."""
-    split = _engine(members * 11 + members[:2], threads=threads, min_members_per_thread=1)
+    split = _engine(_threads_batch(members), threads=threads, **_SPLIT_ANY_BATCH)
     for var in one_thread:
         np.testing.assert_array_equal(split[var], one_thread[var], err_msg=f"{var}, {threads} threads")
-    small = _engine(members, min_members_per_thread=1)
+    small = _engine(members, **_SPLIT_ANY_BATCH)
     for var in ("dynamic_load", "amplitude_lp", "status"):
         np.testing.assert_array_equal(one_thread[var][:3], small[var])
 
