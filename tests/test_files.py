@@ -216,7 +216,9 @@ def test_an_edited_or_damaged_result_is_refused_by_load_and_info(fake_engine, st
 
 
 def _stop_at_chunk(monkeypatch, n):
-    """The engine stand-in, with the user pressing Ctrl-C at the n-th chunk."""
+    """The engine stand-in, with the user pressing Ctrl-C at the n-th chunk (one
+    thread: one chunk per call, not a round of chunks side by side)."""
+    monkeypatch.setenv("DUALROTOR_THREADS", "1")
     calls = {"n": 0}
 
     def chunk(*args, **kw):

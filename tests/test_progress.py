@@ -53,6 +53,23 @@ def test_a_one_chunk_study_shows_compile_then_every_speed(shown):
     assert "IProgress" not in text
 
 
+def test_chunks_side_by_side_count_every_speed_of_each_chunk_once(shown):
+    """Two one-member chunks run side by side (one round on two threads): the bar
+    counts both chunks' speeds, 12 of 12, never beyond, and the result is that of
+    the one-chunk study."""
+    stream = NotebookStream()
+    real, sys.stderr = sys.stderr, stream
+    try:
+        result = dj.run_study(GRID, SPEEDS, config=CHEAP, progress=True, chunk_size=1, threads=2)
+    finally:
+        sys.stderr = real
+    frames = stream.getvalue().replace("\n", "\r").split("\r")
+    counts = [int(f.split("/12")[0].split()[-1]) for f in frames if f.startswith("dynamics:") and "/12" in f]
+    assert counts and counts[-1] == 12 and "100%" in [f for f in frames if f.startswith("dynamics:")][-1]
+    assert counts == sorted(counts) and max(counts) == 12
+    xr.testing.assert_equal(result, shown[0])
+
+
 def test_progress_changes_no_number(shown):
     with_bars, _ = shown
     xr.testing.assert_equal(with_bars, dj.run_study(GRID, SPEEDS, config=CHEAP))

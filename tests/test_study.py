@@ -64,6 +64,21 @@ def test_chunking_is_invisible(product_study):
         np.testing.assert_array_equal(chunked[var].values, product_study[var].values)
 
 
+def test_chunks_run_side_by_side_one_per_thread(product_study):
+    """In this process the chunks run ``threads`` at a time, side by side in one batch
+    (a round, one chunk per thread), a last shorter round on its own: four chunks on
+    three threads are two executions, and every member is bitwise what it is in one
+    chunk (each member's arithmetic is that of any batch)."""
+    from dualrotor_jax._engine import batched
+
+    before = batched.EXECUTION_COUNT
+    rounds = dj.run_study({"e1": ["3 um", "4 um"], "delta0": ["8 um", "10 um"]}, SPEEDS, config=CHEAP, chunk_size=1,
+                          threads=3)
+    assert batched.EXECUTION_COUNT - before == 2  # chunks 0-2, then chunk 3
+    for var in ("dynamic_load", "amplitude_lp", "end_state", "status", "T_r"):
+        np.testing.assert_array_equal(rounds[var].values, product_study[var].values, err_msg=var)
+
+
 def test_thermal_axes_do_not_integrate_again():
     st = dj.run_study({"e1": ["3 um", "4 um"], "nu": ["2 cSt", "5 cSt", "8 cSt"], "T_inf": [20.0, 40.0]}, SPEEDS, config=CHEAP)
     assert st.attrs["integrated_members"] == 2  # only the dynamic axis integrates

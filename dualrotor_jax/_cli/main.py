@@ -242,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s (e.g. 1, or '1 rad/s'; "
                      "dualrotor_jax.refine_jumps); overrides the study's [jumps] resolution")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.add_argument("--threads", type=int, metavar="N", help="threads a chunk of 4+ members is split over in this process (default: every core it may use)")
+    run.add_argument("--threads", type=int, metavar="N", help="threads integrating in this process, one chunk each, or a chunk's members split over them (default: every core it may use)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on an existing Dask cluster (tcp://host:port)")

@@ -242,6 +242,7 @@ def integrate_batch(
     min_members_per_thread: int = MIN_MEMBERS_PER_THREAD,
     orders: tuple | None = None,
     batch_invariant: bool = True,
+    chunks: int = 1,
 ) -> dict:
     """The compiled batched sweep: NumPy outputs of shape ``(members, 2, speeds)``.
 
@@ -267,6 +268,10 @@ def integrate_batch(
     record window, a static argument of the compiled program; ``()`` (a private seam
     for the benchmark) compiles the program without order tracking, whose outputs
     then lack the order variables.
+
+    ``chunks`` (default 1): how many of a study's chunks the batch holds side by side
+    (:class:`~dualrotor_jax._study.executor.LocalExecutor`); progress reports then
+    count each finished speed that many times.
     """
     global EXECUTION_COUNT
     EXECUTION_COUNT += 1
@@ -289,7 +294,7 @@ def integrate_batch(
     # callbacks per speed: one per member of a vmapped shard (padding copies too), one
     # per members-last shard
     per_shard = len(jax.tree.leaves(shards[0][0])[0]) if layout == "vmap" else 1
-    with progress.chunk_weight(per_shard * len(shards)):
+    with progress.chunk_weight(per_shard * len(shards), chunks):
         outs = _execute(start, sweep, shards, threads)
     return {
         name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]

@@ -104,11 +104,12 @@ def reporting(reporter: Reporter | None) -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def chunk_weight(reports_per_speed: int) -> Iterator[None]:
-    """Each callback inside stands for ``1 / reports_per_speed`` of a speed step."""
+def chunk_weight(reports_per_speed: int, chunks: int = 1) -> Iterator[None]:
+    """Each callback inside stands for ``chunks / reports_per_speed`` of a chunk's speed
+    step (a batch of ``chunks`` chunks side by side reports every speed once for all)."""
     global _WEIGHT
     with _LOCK:
-        before, _WEIGHT = _WEIGHT, 1.0 / max(1, int(reports_per_speed))
+        before, _WEIGHT = _WEIGHT, max(1, int(chunks)) / max(1, int(reports_per_speed))
     try:
         yield
     finally:

@@ -1,6 +1,10 @@
 """Where a study's chunks run: in this process, or on a Dask cluster.
 
-Each chunk of the flattened grid is one task. On a Dask cluster
+Each chunk of the flattened grid is one task. In this process
+(:class:`LocalExecutor`) the chunks run as many at a time as there are threads,
+side by side in one batch, one chunk's members per thread: a thread then integrates
+a whole chunk rather than a piece of one, the larger batch per step the engine
+integrates faster (a study of two 10-member chunks on 2 cores: 1.3x, ``benchmarks/README.md``). On a Dask cluster
 (:mod:`distributed`), a worker compiles the engine once (the first chunk of a
 shape) and reuses it for every later chunk; results come back in any order and are
 placed in grid order, and each one is written to the study's checkpoint as it
@@ -15,31 +19,62 @@ from collections.abc import Callable
 
 import diffrax
 import jax
+import numpy as np
 
 from .. import _version
-from .._engine.batched import integrate_batch
+from .._engine.batched import default_threads, integrate_batch
+from .._engine.schedule import WINDOWS
 
-__all__ = ["resolve_executor", "LocalExecutor", "DaskExecutor"]
+__all__ = ["resolve_executor", "LocalExecutor", "DaskExecutor", "integrate_chunk", "merge_chunks"]
 
 
-def integrate_chunk(batch, schedule: dict, config, n_max: int, threads: int | None = None) -> dict:
+def integrate_chunk(batch, schedule: dict, config, n_max: int, threads: int | None = None, chunks: int = 1) -> dict:
     """One chunk's dynamics (runs in a worker process too): float64 NumPy outputs.
     ``threads``: see :func:`~dualrotor_jax._engine.batched.integrate_batch` (a Dask worker runs
-    one thread per task: Dask's worker threads already run chunks side by side)."""
+    one thread per task: Dask's worker threads already run chunks side by side);
+    ``chunks``: how many chunks ``batch`` holds side by side (:func:`merge_chunks`)."""
     with jax.enable_x64(True):
-        return integrate_batch(batch, schedule, config, n_max=n_max, threads=threads)
+        return integrate_batch(batch, schedule, config, n_max=n_max, threads=threads, chunks=chunks)
+
+
+def merge_chunks(tasks: list[tuple]) -> tuple:
+    """The arguments of :func:`integrate_chunk` for several chunks' tasks at once:
+    their members side by side in one batch, each with its own windows (the tasks of
+    one study share the speeds, the solver settings and the roller padding)."""
+    batches, schedules, configs, n_maxes = zip(*tasks)
+    if len(set(n_maxes)) != 1 or any(c != configs[0] for c in configs):
+        raise ValueError("merge_chunks: the chunks of one study share their solver settings and roller padding.")
+    batch = jax.tree.map(lambda *xs: np.concatenate([np.asarray(x) for x in xs]), *batches)
+    schedule = {"speeds": schedules[0]["speeds"],
+                **{k: np.concatenate([np.asarray(s[k]) for s in schedules], axis=1) for k in WINDOWS}}
+    return batch, schedule, configs[0], n_maxes[0]
 
 
 class LocalExecutor:
-    """Run the chunks one after another in this process, each split over
-    ``threads`` threads (see :func:`~dualrotor_jax._engine.batched.integrate_batch`)."""
+    """Run the chunks in this process, ``threads`` (default: every core the process
+    may use) at a time: each round of chunks is one batch, split so that each thread
+    integrates one chunk (:func:`~dualrotor_jax._engine.batched.integrate_batch`);
+    a last round of fewer chunks than threads is split over all of them. A member's
+    result does not depend on the round, the split or its companions (bitwise, as
+    in any batch); each chunk is handed to ``on_done`` when its round ends."""
 
     def __init__(self, threads: int | None = None):
         self.threads = threads
 
     def run(self, tasks: dict[int, tuple], on_done: Callable[[int, dict], None]) -> None:
-        for index, args in tasks.items():
-            on_done(index, integrate_chunk(*args, threads=self.threads))
+        threads = default_threads() if self.threads is None else int(self.threads)
+        if threads < 1:
+            raise ValueError(f"threads: expected an integer >= 1, got {self.threads!r}.")
+        items = list(tasks.items())
+        for first in range(0, len(items), threads):
+            round_ = items[first : first + threads]
+            merged = round_[0][1] if len(round_) == 1 else merge_chunks([task for _, task in round_])
+            out = integrate_chunk(*merged, threads=threads, chunks=len(round_))
+            offset = 0
+            for index, (batch, *_) in round_:
+                size = batch.batch_shape[0]
+                on_done(index, {k: v[offset : offset + size] for k, v in out.items()})
+                offset += size
 
     def close(self) -> None:
         pass

@@ -59,7 +59,7 @@ class StudyProgress(engine_progress.Reporter):
         self.n_chunks, self.speed_steps, self.enabled, self.desc = int(n_chunks), int(speed_steps), bool(enabled), desc
         self.members = members
         self.chunks_done = 0
-        self._reported = 0.0  # speed steps reported in the chunk now running
+        self._reported = 0.0  # speed steps reported by the chunks now running
         self._bar = None
         self._compile_bar = None
         self._file = sys.stderr
@@ -100,8 +100,10 @@ class StudyProgress(engine_progress.Reporter):
         """``chunks`` chunks finished (taken from a checkpoint, or just integrated)."""
         for _ in range(int(chunks)):
             self.chunks_done += 1
-            missing = self.speed_steps - self._reported  # what was not reported per speed
-            self._reported = 0.0
+            # what was not reported per speed; chunks integrated side by side report
+            # their speeds together, and the later ones' reports carry over
+            missing = max(0.0, self.speed_steps - self._reported)
+            self._reported = max(0.0, self._reported - self.speed_steps)
             LOG.debug("%s: chunk %d/%d done", self.desc, self.chunks_done, self.n_chunks)
             bar = self._integration_bar()
             if bar is not None:
@@ -124,6 +126,7 @@ class StudyProgress(engine_progress.Reporter):
 
     def speeds_done(self, count: float) -> None:
         bar = self._integration_bar()
-        if bar is not None and self._reported + count <= self.speed_steps + 1e-9:
+        running = self.n_chunks - self.chunks_done  # at most every chunk not yet done
+        if bar is not None and self._reported + count <= running * self.speed_steps + 1e-9:
             self._reported += count
             bar.update(count)

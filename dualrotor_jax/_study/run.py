@@ -80,10 +80,13 @@ def integrate_members(
     """Dynamics of a batch of members, chunked: a sweep dataset with a ``member`` dim.
 
     Each member steps by its own rule (its chunk's companions change none of its
-    steps); all chunks share one roller padding, hence one compiled program; the last chunk is padded with copies of its
+    steps); all chunks share one roller padding and size, hence one compiled program per
+    shard shape (two where a last round of fewer chunks than threads is split,
+    :class:`~dualrotor_jax._study.executor.LocalExecutor`); the last chunk is padded with copies of its
     last member, which are dropped. With a
     :class:`~dualrotor_jax._results.checkpoint.Checkpoint`, chunks it already holds
-    are taken from it and every new chunk is written to it as soon as it is done.
+    are taken from it and every new chunk is written to it as soon as it is done
+    (in this process, when its round of chunks side by side is done).
     The chunks run on ``executor`` (see :mod:`~dualrotor_jax._study.executor`).
     """
     check_physics(members)
@@ -202,9 +205,10 @@ def run_study(
         Dask scheduler address, or a number of local worker processes. Results are
         bitwise those of a single-process run with the same ``chunk_size``.
     threads : int, optional
-        In this process: threads each chunk is split over (default
-        ``$DUALROTOR_THREADS``, else every core the process may use); results do not
-        depend on it. Dask workers run one.
+        In this process: threads integrating at once (default
+        ``$DUALROTOR_THREADS``, else every core the process may use): that many
+        chunks side by side, one per thread, or a last chunk's members split over
+        them; results do not depend on it. Dask workers run one.
     report : callable, optional
         Receives one line for each decision about the output (started, resumed with
         k of n chunks, already complete, damaged chunks recomputed, a stale lock

@@ -41,7 +41,7 @@ def sweep(
     thermal : bool
         Also evaluate the friction heat and the bearing temperatures (Eqs. 4-15).
     threads : int, optional
-        CPU threads a batch of 4 or more members is split over (default:
+        CPU threads a batch of 2 or more members is split over (default:
         ``$DUALROTOR_THREADS``, else every core the process may use; 2 on a 2-core CPU
         measured 1.6-1.9x one from 10 members on). Results do not depend on it.
     progress : bool
