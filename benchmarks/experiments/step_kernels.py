@@ -76,7 +76,8 @@ def _loop_kernels(text: str) -> int:
     return sum(1 for line in comps[body] if re.search(r"= \S+ (fusion|copy)\(", line))
 
 
-def measure(variant: str, steps: int):
+def measure(variant: str, steps: int, label: str | None = None):
+    label = variant if label is None else label
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -113,10 +114,10 @@ def measure(variant: str, steps: int):
             t = time.perf_counter()
             jax.block_until_ready(exe(*args))
             best = min(best, time.perf_counter() - t)
-        print(f"{variant:15s} batch {b:4d}: {b * steps / best:.3g} member-steps/s, "
+        print(f"{label:15s} batch {b:4d}: {b * steps / best:.3g} member-steps/s, "
               f"{best / steps * 1e6:6.2f} us per step, {_loop_kernels(exe.as_text())} kernels per step", flush=True)
     same = all(np.array_equal(ends[b][0], ends[1][0]) for b in BATCHES)
-    print(f"{variant:15s} member 0 bitwise the same alone and in every batch: {same}", flush=True)
+    print(f"{label:15s} member 0 bitwise the same alone and in every batch: {same}", flush=True)
 
 
 def main(argv=None):
