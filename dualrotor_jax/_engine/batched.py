@@ -56,7 +56,11 @@ def _integrate_program(params: Params, schedule, carry, n_max: int, amplitude_bo
         if layout == "vmap":  # members first: one member's ODE, vmapped (its own schedule)
             y0, phase0, status0 = carry
             axes = (None,) + (1,) * (len(schedule) - 1)  # speeds shared; windows per member
-            return jax.vmap(lambda p, s, c: member_sweep(p, s, n_max, amplitude_bound, orders, carry=c),
+            # one member's sweep traced once by jit, then batched as a jaxpr: diffrax's
+            # and equinox's Python runs once with plain tracers, not under vmap's
+            # (a new shape's trace 2.5 -> 2.2 s, lowering 0.56 -> 0.21 s; the same program's
+            # results, bitwise)
+            return jax.vmap(jax.jit(lambda p, s, c: member_sweep(p, s, n_max, amplitude_bound, orders, carry=c)),
                             in_axes=(0, axes, 0))(params, schedule, (y0.T, phase0.T, status0))
         out = member_sweep(params, schedule, n_max, amplitude_bound, orders, carry=carry)  # (2, speeds[, orders], members)
         return tuple(jnp.moveaxis(v, -1, 0) for v in out)
