@@ -198,6 +198,22 @@ def test_the_runtime_estimate_counts_the_steps_the_run_takes():
     assert est.seconds > est.member_steps / 1e6
 
 
+def test_the_runtime_estimate_runs_the_chunks_as_the_threads_do():
+    """Rounds of one chunk per thread: two chunks take one round on two threads (half
+    the time of two rounds on one) and a lone chunk is split over the threads; a
+    one-at-a-time study counts its distinct members (the paper's 19, its base shared)."""
+    from dualrotor_jax._study.size import _COMPILE_S
+
+    study = dj.define_study({"Nb": [12, 24], "lam": [1.1, 1.25], "nu": [5e-6, 8e-6]}, SPEEDS, chunk_size=2)
+    one, two = (runtime_estimate(study, threads=t).seconds - _COMPILE_S for t in (1, 2))
+    assert two == pytest.approx(one / 2) and runtime_estimate(study, threads=2).threads == 2
+    lone = study.replace(chunk_size=4)
+    split = runtime_estimate(lone, threads=2).seconds - _COMPILE_S
+    assert split < runtime_estimate(lone, threads=1).seconds - _COMPILE_S
+    paper = dj.read_study("paper")
+    assert runtime_estimate(paper).members == plan_study(paper).n_members == 19
+
+
 def test_a_long_study_says_so_before_it_starts(tmp_path, capsys):
     """The paper's study (19 members, 101 speeds) prints its estimate, then is refused
     (its output exists) before anything is compiled."""

@@ -40,6 +40,7 @@ import xarray as xr
 from .._analysis.jump_report import format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
+from .._engine.batched import default_threads
 from .._engine.cache import cache_opted_out, compilation_cache
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
@@ -170,7 +171,8 @@ def _cmd_run(args) -> int:
         _check_plot_folder(args.plot)
     if args.refine_jumps is not None:
         study = study.replace(jump_resolution=args.refine_jumps)
-    estimate = runtime_estimate(study)  # also checks steps per window and phases: refusals come here
+    # also checks steps per window and phases: refusals come here
+    estimate = runtime_estimate(study, threads=args.workers or args.threads or default_threads())
     if estimate.seconds >= LONG_RUN_S:
         _say(estimate.text())
     executor = None

@@ -69,19 +69,36 @@ def check_size(mode: str, axes: Sequence[StudyAxis], n_speeds: int) -> tuple[int
     return members, thermal
 
 
-#: Conservative engine rates (member-steps/s, one core) by chunk size: half of those
-#: measured on the project's 2-core CPU with the package's windows (18 Dec 2026, #16:
-#: 3.5e5 for a lone member beside its copy, the main job; 9.5e5 at 64; 1.1e6 at 512),
-#: so that the estimate errs long.
-_RATES = ((1, 1.75e5), (64, 4.75e5), (512, 5.5e5))
-#: Seconds to compile the engine, once per process, cold (README: 10-14 s), with
+#: Conservative engine rates (member-steps/s per thread, every thread busy) by members
+#: per thread: half of those measured on the project's 2-core CPU with the package's
+#: windows (AMD EPYC, 19-20 Dec 2026, #16 session 10: a lone member 7.6e5, the main
+#: job; 10 members on each of two threads 1.55e6, the paper study; 64 and 512 members
+#: 1.9e6 and 2.1e6, one core, ``benchmarks/ci.py``), so that the estimate errs long.
+_RATES = ((1, 3.8e5), (10, 7.5e5), (64, 9.5e5), (512, 1.05e6))
+#: Studies of at most this many members are planned for the estimate (milliseconds):
+#: their distinct members counted, not the bound of :func:`member_counts`.
+_PLANNED_UP_TO = 4096
+#: Seconds to compile the engine, once per process, cold (README: 10-17 s), with
 #: margin; a shape compiled before loads from the cache in about a second.
 _COMPILE_S = 20.0
 
 
-def _rate(chunk: int) -> float:
+def _rate(members_per_thread: float) -> float:
     sizes, rates = zip(*_RATES)
-    return float(np.exp(np.interp(np.log(chunk), np.log(sizes), np.log(rates))))
+    return float(np.exp(np.interp(np.log(max(1.0, members_per_thread)), np.log(sizes), np.log(rates))))
+
+
+def _seconds(n_chunks: int, size: int, threads: int, member_steps_per_member: float) -> float:
+    """Integration time of ``n_chunks`` chunks of ``size`` members on ``threads`` threads,
+    as :class:`~dualrotor_jax._study.executor.LocalExecutor` runs them: rounds of
+    ``threads`` chunks, one per thread, and a last round of fewer chunks split over
+    all threads."""
+    full, rest = divmod(n_chunks, threads)
+    seconds = full * size * member_steps_per_member / _rate(size)
+    if rest:
+        per_thread = -(-rest * size // min(threads, rest * size))
+        seconds += per_thread * member_steps_per_member / _rate(per_thread)
+    return seconds
 
 
 @dataclass(frozen=True)
@@ -93,8 +110,9 @@ class RuntimeEstimate:
     n_speeds: int
     steps_per_speed: int  # the most of any speed (settle + record)
     member_steps: float
-    rate: float  # member-steps/s assumed
+    rate: float  # member-steps/s assumed, all threads together
     seconds: float
+    threads: int = 1
 
     def text(self) -> str:
         s = self.seconds
@@ -102,8 +120,8 @@ class RuntimeEstimate:
         return (
             f"{self.members} dynamic member(s) x {self.n_speeds} speeds x 2 directions, up to "
             f"{self.steps_per_speed} steps per speed: {self.member_steps:.2g} member-steps, estimated "
-            f"{when} to integrate (an estimate on the slow side: {self.rate:.2g} member-steps/s on one "
-            f"idle core, plus up to {_COMPILE_S:.0f} s to compile)"
+            f"{when} (an estimate on the slow side: {self.rate:.2g} member-steps/s on "
+            f"{self.threads} thread(s), and up to {_COMPILE_S:.0f} s to compile)"
         )
 
 
@@ -123,20 +141,28 @@ def _envelope(base: Params, axes: Sequence[StudyAxis]) -> Params:
     return stack_params(members)
 
 
-def runtime_estimate(study) -> RuntimeEstimate:
-    """The integration time of a :class:`~dualrotor_jax.StudyDefinition` from its
-    member count and the step schedule of its extreme members (which also checks
-    the steps per window and the phase range), before it is planned or run."""
+def runtime_estimate(study, threads: int = 1) -> RuntimeEstimate:
+    """The integration time of a :class:`~dualrotor_jax.StudyDefinition` on ``threads``
+    threads (or Dask workers) from its member count and the step schedule of its
+    extreme members (which also checks the steps per window and the phase range),
+    before it is planned or run."""
     members, _ = member_counts(study.mode, study.axes)
+    if members <= _PLANNED_UP_TO:  # the distinct members (a one-at-a-time study shares its base)
+        from .plan import plan_study
+
+        members = plan_study(study).n_members
     speeds, chunk_size = study.speeds, study.chunk_size
     schedule = make_schedule(_envelope(study.base, study.axes), speeds, study.config)
     # a chunk's window runs to its members' largest step count: the envelope's, per speed
     steps = np.max((schedule["n_settle"] + schedule["n_record"]).astype(np.float64), axis=1)
     size = min(chunk_size, members)
     padded = -(-members // size) * size
-    member_steps = padded * 2 * float(np.sum(steps))
-    rate = _rate(size)
+    per_member = 2 * float(np.sum(steps))
+    member_steps = padded * per_member
+    threads = max(1, int(threads))
+    integration = _seconds(padded // size, size, threads, per_member)
     return RuntimeEstimate(
         members=members, padded_members=padded, n_speeds=int(speeds.size), steps_per_speed=int(np.max(steps)),
-        member_steps=member_steps, rate=rate, seconds=member_steps / rate + _COMPILE_S,
+        member_steps=member_steps, rate=member_steps / integration, seconds=integration + _COMPILE_S,
+        threads=threads,
     )
