@@ -13,8 +13,9 @@ absolute times, so that a slow or shared machine cannot fail it).
 
 Phases (each a subprocess): 1. on two cores at once, one process pinned to each: the
 cold compile of the main job's shape (one member) in an empty temporary cache, and
-every program of the benchmark compiled into (or, on a later run, loaded from) the
-per-user compilation cache; 2. measure on one core (``sched_setaffinity`` before JAX
+the benchmark's programs compiled into (or, on a later run, loaded from) the per-user
+compilation cache, half of them on the other core meanwhile and the rest on the first
+core once its cold compile is done; 2. measure on one core (``sched_setaffinity`` before JAX
 starts, so XLA's pool has one thread): engine, floor and numba round-robin, ``--reps``
 times, best of each (warm compile times: the engine's programs come from the cache);
 3. on every core: the engine at batch 1024 (two 512-member shards), default threads
@@ -211,10 +212,15 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="dualrotor-ci-cold-") as empty:
         other = cores[1] if len(cores) > 1 else cores[0]
         # the cold compile of the main job's shape (one member) in an empty cache, while
-        # the other core fills the benchmark's cache (programs a previous run left load)
+        # the other core fills the benchmark's cache (programs a previous run left load);
+        # the first core then fills the rest, so that on a clean machine (every program
+        # cold) the two cores share the work: measured alone on one core (session 10)
+        # the engine's three shapes took 24-29 s each, the floor's 43 s, numba 12 s
         a = _spawn("compile", empty, "--core", str(cores[0]), "--kinds", "engine_1")
-        b = _spawn("compile", cache, "--core", str(other), "--kinds", "engine_1,engine_64,engine_512,plain,numba")
-        cold, filled = _result(a), _result(b)
+        b = _spawn("compile", cache, "--core", str(other), "--kinds", "engine_1,engine_64,engine_512")
+        cold = _result(a)
+        c = _spawn("compile", cache, "--core", str(cores[0]), "--kinds", "plain,numba")
+        filled = {**_result(b), **_result(c)}
     print(f"phase 1 (compiles) {time.perf_counter() - t0:.0f} s", flush=True)
     measure = _result(_spawn("measure", cache, "--core", str(cores[0]), "--reps", str(args.reps)))
     print(f"phase 2 (one core) {time.perf_counter() - t0:.0f} s", flush=True)
