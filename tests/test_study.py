@@ -38,9 +38,12 @@ def test_a_grid_point_does_not_depend_on_its_companions():
     base point of a one-at-a-time study (other companions, other chunks) is bitwise
     the same sweep."""
     speeds = np.array([640.0, 680.0, 700.0, 720.0])
-    st = dj.run_study({"Nb": [16, 24], "lam": [1.1, 1.2]}, speeds, config=CHEAP, chunk_size=3, thermal_method="direct")
+    # chunks of 2: on two threads a round of two chunks is shards of 2, and the one-at-a-
+    # time study's five members end in a lone chunk split into shards of 1 (the shapes the
+    # sweeps alone compile anyway)
+    st = dj.run_study({"Nb": [16, 24], "lam": [1.1, 1.2]}, speeds, config=CHEAP, chunk_size=2, thermal_method="direct")
     oat = dj.run_study({"Nb": [12, 24], "lam": [1.2, 1.25], "e1": ["3 um", "5 um"]}, speeds, config=CHEAP,
-                       mode="one-at-a-time", chunk_size=4)
+                       mode="one-at-a-time", chunk_size=2)
     base = dj.default_params()
     for Nb in (16, 24):
         for lam in (1.1, 1.2):
@@ -59,24 +62,19 @@ def test_a_grid_point_does_not_depend_on_its_companions():
 
 
 def test_chunking_is_invisible(product_study):
-    chunked = dj.run_study({"e1": ["3 um", "4 um"], "delta0": ["8 um", "10 um"]}, SPEEDS, config=CHEAP, chunk_size=3)
-    for var in ("dynamic_load", "amplitude_hp", "stressed_rollers", "T_o"):
-        np.testing.assert_array_equal(chunked[var].values, product_study[var].values)
-
-
-def test_chunks_run_side_by_side_one_per_thread(product_study):
-    """In this process the chunks run ``threads`` at a time, side by side in one batch
-    (a round, one chunk per thread), a last shorter round on its own: four chunks on
-    three threads are two executions, and every member is bitwise what it is in one
-    chunk (each member's arithmetic is that of any batch)."""
+    """Chunks of one member against the fixture's one chunk of four. In this process the
+    chunks run ``threads`` at a time, side by side in one batch (a round, one chunk per
+    thread), a last shorter round on its own: four chunks on three threads are two
+    executions, and every member is bitwise what it is in one chunk (each member's
+    arithmetic is that of any batch)."""
     from dualrotor_jax._engine import batched
 
     before = batched.EXECUTION_COUNT
-    rounds = dj.run_study({"e1": ["3 um", "4 um"], "delta0": ["8 um", "10 um"]}, SPEEDS, config=CHEAP, chunk_size=1,
-                          threads=3)
+    chunked = dj.run_study({"e1": ["3 um", "4 um"], "delta0": ["8 um", "10 um"]}, SPEEDS, config=CHEAP, chunk_size=1,
+                           threads=3)
     assert batched.EXECUTION_COUNT - before == 2  # chunks 0-2, then chunk 3
-    for var in ("dynamic_load", "amplitude_lp", "end_state", "status", "T_r"):
-        np.testing.assert_array_equal(rounds[var].values, product_study[var].values, err_msg=var)
+    for var in ("dynamic_load", "amplitude_hp", "amplitude_lp", "stressed_rollers", "end_state", "status", "T_o"):
+        np.testing.assert_array_equal(chunked[var].values, product_study[var].values, err_msg=var)
 
 
 def test_thermal_axes_do_not_integrate_again():
