@@ -128,7 +128,7 @@ def measure(variant: str, steps: int) -> None:
         rotor.bearing_force = window_force
     elif variant == "no-power":
         bearing.hertz_power = lambda x: x * x
-    step_measure("package" if variant != "package" else variant, steps, label=variant)
+    step_measure("package", steps, label=variant)  # the package's harness, the force patched above
 
 
 def main(argv=None):

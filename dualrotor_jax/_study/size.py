@@ -75,9 +75,11 @@ def check_size(mode: str, axes: Sequence[StudyAxis], n_speeds: int) -> tuple[int
 #: job; 10 members on each of two threads 1.55e6, the paper study; 64 and 512 members
 #: 1.9e6 and 2.1e6, one core, ``benchmarks/ci.py``), so that the estimate errs long.
 _RATES = ((1, 3.8e5), (10, 7.5e5), (64, 9.5e5), (512, 1.05e6))
-#: Studies of at most this many members are planned for the estimate (milliseconds):
-#: their distinct members counted, not the bound of :func:`member_counts`.
-_PLANNED_UP_TO = 4096
+#: One-at-a-time studies of at most this many members are planned for the estimate
+#: (about a millisecond per member), to count their distinct members: the bound of
+#: :func:`member_counts` counts the shared base once per axis. Larger ones, and product
+#: and zip studies (whose bound is their count), are not planned twice.
+_PLANNED_UP_TO = 512
 #: Seconds to compile the engine, once per process, cold (README: 10-17 s), with
 #: margin; a shape compiled before loads from the cache in about a second.
 _COMPILE_S = 20.0
@@ -147,8 +149,8 @@ def runtime_estimate(study, threads: int = 1) -> RuntimeEstimate:
     extreme members (which also checks the steps per window and the phase range),
     before it is planned or run."""
     members, _ = member_counts(study.mode, study.axes)
-    if members <= _PLANNED_UP_TO:  # the distinct members (a one-at-a-time study shares its base)
-        from .plan import plan_study
+    if study.mode == "one-at-a-time" and members <= _PLANNED_UP_TO:
+        from .plan import plan_study  # here: the plan imports the definition, which imports this module
 
         members = plan_study(study).n_members
     speeds, chunk_size = study.speeds, study.chunk_size
