@@ -17,10 +17,10 @@ Target (issue 14): at most 15 % over the program without order tracking.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
-import os
 import pathlib
-import platform
+import sys
 import time
 
 import numpy as np
@@ -86,9 +86,15 @@ def main() -> None:
                           f"  (record window {100 * record:.0f} % of the steps)")
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
-                               "speeds": SPEEDS.tolist(), "repeats": repeats, "rows": rows}, indent=1))
+    out.write_text(json.dumps({"machine": _machine(), "speeds": SPEEDS.tolist(), "repeats": repeats, "rows": rows},
+                              indent=1))
     print(f"wrote {out}")
+
+
+def _machine() -> dict:
+    """The machine, as every benchmark records it (``baselines/_common.machine_info``)."""
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent / "baselines"))
+    return importlib.import_module("_common").machine_info()
 
 
 def _x64():

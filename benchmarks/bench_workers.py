@@ -11,11 +11,11 @@ bitwise identical (checked). Results go to benchmarks/results/workers.json.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
-import os
 import pathlib
-import platform
+import sys
 import time
 
 import numpy as np
@@ -63,12 +63,18 @@ def main() -> None:
         "chunk_size": chunk,
         "wall_s": results,
         "speedup_2_vs_1": results["1 worker"] / results["2 workers"],
-        "machine": {"nproc": os.cpu_count(), "cpu": platform.processor() or platform.machine()},
+        "machine": _machine(),
         "note": "each worker compiles once; the times include worker start and compilation",
     }
     pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     pathlib.Path(args.out).write_text(json.dumps(report, indent=1))
     print(json.dumps(report, indent=1))
+
+
+def _machine() -> dict:
+    """The machine, as every benchmark records it (``baselines/_common.machine_info``)."""
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent / "baselines"))
+    return importlib.import_module("_common").machine_info()
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ __all__ = ["campbell", "critical_speeds"]
 N_MODES = N_DOF
 #: Eigenvalues smaller than this fraction of the largest are zero to rounding (a
 #: rigid-body mode's eigenvalue 0 is defective, and rounding splits it by about
-#: sqrt(eps) times the largest: 1e-5 relative, measured 4e-6 with the bearing open).
+#: sqrt(eps) times the largest: up to a few 1e-6 relative with the bearing open).
 _ZERO = 1e-5
 #: Frequency scale (rad/s) of the displacement part of the state vectors compared by
 #: MAC: far below every natural frequency, it only separates a non-oscillating mode
