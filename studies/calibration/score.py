@@ -1,5 +1,5 @@
 """Score one candidate set of the calibrated rotor parameters against the paper's ten
-findings and the loop positions (issue #17 item 3; docs/calibration.md).
+findings and the loop positions (docs/calibration.md).
 
     .venv/bin/python studies/calibration/score.py candidate.json [--mode screen|full]
         [-o score.json] [--keep result.h5]
@@ -49,7 +49,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 import paper_findings  # noqa: E402  (studies/paper_findings.py)
 
-#: The calibrated rotor parameters a candidate may override (issue #17 item 3).
+#: The calibrated rotor parameters a candidate may override.
 CALIBRATED = ("k1", "k2", "k3", "c1", "c2", "c3", "m2", "Jd2", "Jp2", "l3", "l4")
 #: Damping-ratio bounds of the contact mode (fractions).
 ZETA_BOUNDS = (0.01, 0.05)

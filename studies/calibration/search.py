@@ -1,4 +1,4 @@
-"""The calibration search of issue #17 item 3 (docs/calibration.md): candidate sets of
+"""The calibration search (docs/calibration.md): candidate sets of
 the calibrated rotor parameters, screened in batches on the Nb axis.
 
     .venv/bin/python studies/calibration/search.py [--design oat|combo] [--batch 11]
@@ -7,7 +7,7 @@ the calibrated rotor parameters, screened in batches on the Nb axis.
 Each batch is ONE batched ``dj.sweep`` over (candidate x Nb = 12, 16, 20,
 24) at 600-960 rad/s, the calibrated defaults (the baseline) always among its
 candidates, so that every candidate is compared with a baseline integrated in the
-same batch (same step, same companions; issue #17 item 4). The jumps are refined to
+same batch (same step, same companions). The jumps are refined to
 1 rad/s (``dj.refine_jumps``) and each candidate is scored as ``score.py``'s screening
 does: the Nb finding (``paper_findings.parameter_row``), the two loops at Nb = 24
 and their positions. Candidates out of the physical bounds (``score.check_bounds``)
