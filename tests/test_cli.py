@@ -106,3 +106,37 @@ def test_bad_study_files_give_one_error_line_before_compiling(case, tmp_path, ca
     assert match in err
     assert _sweep.TRACE_COUNT == before
     assert not (tmp_path / "x.h5").exists()
+
+
+# -- the command as a user types it (a subprocess) ----------------------------------------
+def _dualrotor(*args, env=None):
+    import os
+    import subprocess
+    import sys
+
+    full = {**os.environ, **(env or {})}
+    return subprocess.run([sys.executable, "-m", "dualrotor_jax", *args], capture_output=True, text=True,
+                          env=full, timeout=300)
+
+
+@pytest.mark.parametrize("options", [("-q", "--no-cache"), ("-vv", "--debug")])
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_global_options_either_side_of_the_subcommand(where, options, tmp_path):
+    missing = str(tmp_path / "missing.toml")
+    args = [*options, "run", missing] if where == "before" else ["run", missing, *options]
+    done = _dualrotor(*args)
+    assert done.returncode == 2, (args, done.stderr)
+    assert done.stderr.startswith("dualrotor: error:") and "missing.toml" in done.stderr, (args, done.stderr)
+    assert ("Traceback" in done.stderr) == ("--debug" in options)  # --debug shows the refusal's traceback
+
+
+def test_quiet_and_verbose_exclude_each_other_across_the_subcommand(tmp_path):
+    done = _dualrotor("-q", "run", str(tmp_path / "x.toml"), "-v")
+    assert done.returncode == 2 and "not allowed with" in done.stderr
+
+
+def test_help_names_the_cache_of_this_environment(tmp_path):
+    cache = tmp_path / "xdg"
+    text = _dualrotor("run", "--help", env={"XDG_CACHE_HOME": str(cache), "COLUMNS": "1000"}).stdout
+    assert f"({cache / 'dualrotor-jax' / 'jax'};" in text
+    assert "~/.cache" not in text

@@ -100,7 +100,7 @@ def test_linear_spectrum_one_line_per_rotor_with_analytic_amplitude(linear_point
     for name, label in own.items():
         line = _line(ds, label)
         assert float(line["line_frequency"]) == pytest.approx(
-            675.0 * (1.2 if label == "f_H" else 1.0) / (2 * np.pi), rel=1e-12
+            675.0 * (1.2 if label == "f_H" else 1.0), rel=1e-12  # rad/s: the rotors' own speeds
         )
         assert float(line[f"line_amplitude_{name}"]) == pytest.approx(ref[name], rel=1e-4)
         # no other line in this rotor's spectrum
@@ -251,7 +251,7 @@ def test_dataset_labels_and_roundtrip(linear_point, tmp_path):
     for name in list(ds.data_vars) + [c for c in ds.coords if c not in ("dof", "line", "branch", "line_label")]:
         assert "long_name" in ds[name].attrs, name
         assert "units" in ds[name].attrs, name
-    assert ds["time"].attrs["units"] == "s" and ds["frequency"].attrs["units"] == "Hz"
+    assert ds["time"].attrs["units"] == "s" and ds["frequency"].attrs["units"] == "rad/s"
     assert ds["x1"].attrs["units"] == "m" and ds["Fx"].attrs["units"] == "N"
     for key in ("parameters", "solver", "calibration_note", "dualrotor_jax_version"):
         assert key in ds.attrs

@@ -1,7 +1,7 @@
 """``dualrotor export``: a result file as one flat table for spreadsheet users.
 
     dualrotor export OUT.h5 --csv OUT.csv
-    dualrotor export OUT.h5 --parquet OUT.parquet     # needs pyarrow (or fastparquet)
+    dualrotor export OUT.h5 --parquet OUT.parquet     # pip install "dualrotor-jax[export]" (pyarrow)
 
 One row per (grid point, direction, speed), one column per coordinate and variable,
 headed with its SI units (``dynamic_load [N]``, ``T_r [degC]``; none for a
@@ -29,7 +29,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("file", help="a result file (dualrotor run / dj.save)")
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--csv", metavar="OUT.csv", help="write a CSV table")
-    where.add_argument("--parquet", metavar="OUT.parquet", help="write a Parquet table (needs pyarrow or fastparquet)")
+    where.add_argument("--parquet", metavar="OUT.parquet", help='write a Parquet table (needs pyarrow: pip install "dualrotor-jax[export]")')
     p.add_argument("--force", action="store_true", help="overwrite an existing table")
     p.set_defaults(func=run_export)
     return p
@@ -82,7 +82,7 @@ def _parquet_engine() -> str:
             return engine
     raise ValueError(
         "--parquet: needs pyarrow or fastparquet, and neither is installed "
-        "(pip install pyarrow); --csv needs nothing more."
+        '(pip install "dualrotor-jax[export]"); --csv needs nothing more.'
     )
 
 

@@ -41,10 +41,11 @@ from .._analysis.jump_report import format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
 from .._engine.batched import default_threads
-from .._engine.cache import cache_opted_out, compilation_cache
+from .._engine.cache import cache_opted_out, compilation_cache, default_cache_dir
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
+from .._results.display import display_unit
 from .._results.files import check_output_path, load
 from .._study.executor import resolve_executor
 from .._study.output import check_not_an_input
@@ -142,8 +143,9 @@ def _summary_lines(result, resolution: float | None = None) -> list[str]:
             lines.append(f"{head}orders tracked: {', '.join(str(o) for o in ds.order.values)}")
         for d in ds.dims:
             if d not in ("direction", "speed", "member", "point", "order", "state") and d in ds.coords:
-                units = ds[d].attrs.get("units", "")
-                lines.append(f"{head}grid {d} [{units}]: {', '.join(f'{v:g}' for v in ds[d].values)}")
+                shown, scale = display_unit(ds[d].attrs.get("units"))  # as the jump table shows it
+                label = f"{d} [{shown}]" if shown else d
+                lines.append(f"{head}grid {label}: {', '.join(f'{v * scale:g}' for v in ds[d].values)}")
         if "status" in ds:
             bad = int(np.count_nonzero(ds.status.values))
             if bad:
@@ -228,7 +230,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dualrotor", description="Dual-rotor inter-shaft bearing dynamics and thermal studies.")
 
     parser.add_argument("--version", action="version", version=f"dualrotor-jax {__version__}")
-    parser.add_argument("--debug", action="store_true", help="show the full traceback of a refusal")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a study file (or the default study)")
@@ -268,17 +269,46 @@ def build_parser() -> argparse.ArgumentParser:
     add_point_parser(sub)
     add_campbell_parser(sub)
     add_export_parser(sub)
-    for command in sub.choices.values():
-        loud = command.add_mutually_exclusive_group()
-        loud.add_argument("-q", "--quiet", action="store_true", help="no progress bars and no summary")
-        loud.add_argument("-v", "--verbose", action="count", default=0,
-                          help="log what runs and how long it takes (-vv: per chunk)")
-        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                             help="show the full traceback of a refusal")
-        command.add_argument("--no-cache", action="store_true",
-                             help="do not use the persistent compilation cache (~/.cache/dualrotor-jax; "
-                                  "also DUALROTOR_NO_CACHE=1)")
+    for command in (parser, *sub.choices.values()):
+        _add_global_options(command)
     return parser
+
+
+#: The global options and their values when not given (before or after the subcommand).
+GLOBAL_DEFAULTS = {"quiet": False, "verbose": 0, "debug": False, "no_cache": False}
+
+
+def _add_global_options(parser: argparse.ArgumentParser) -> None:
+    """``-q``, ``-v``/``-vv``, ``--debug``, ``--no-cache``: accepted before and after the
+    subcommand. Defaults are suppressed so that a value given on one side is not
+    reset by the other; :func:`parse_args` fills them in."""
+    quiet = argparse.SUPPRESS
+    parser.add_argument("-q", "--quiet", action="store_true", default=quiet, help="no progress bars and no summary")
+    parser.add_argument("-v", "--verbose", action="count", default=quiet,
+                        help="log what runs and how long it takes (-vv: per chunk)")
+    parser.add_argument("--debug", action="store_true", default=quiet, help="show the full traceback of a refusal")
+    parser.add_argument("--no-cache", action="store_true", default=quiet,
+                        help=f"do not use the persistent compilation cache ({_cache_dir_text()}; "
+                             "also DUALROTOR_NO_CACHE=1)")
+
+
+def _cache_dir_text() -> str:
+    """Where the compilation cache is in this environment, with ``~`` for the home."""
+    path = str(default_cache_dir())
+    home = os.path.expanduser("~")
+    return "~" + path[len(home):] if home not in ("", "/") and path.startswith(home + os.sep) else path
+
+
+def parse_args(parser: argparse.ArgumentParser, argv: list[str] | None = None) -> argparse.Namespace:
+    """``parser.parse_args`` with the global options' defaults filled in; ``-q`` with
+    ``-v`` is refused wherever each was given."""
+    args = parser.parse_args(argv)
+    for name, value in GLOBAL_DEFAULTS.items():
+        if not hasattr(args, name):
+            setattr(args, name, value)
+    if args.quiet and args.verbose:
+        parser.error("argument -q/--quiet: not allowed with argument -v/--verbose")
+    return args
 
 
 @contextlib.contextmanager
@@ -304,12 +334,13 @@ def _logging_for(args):
 def _cache_for(args):
     """Warm starts: the compiled programs kept in a per-user cache (``_engine/cache.py``)
     while the command runs, unless ``--no-cache`` or ``DUALROTOR_NO_CACHE=1``."""
-    return contextlib.nullcontext() if args.no_cache or cache_opted_out() else compilation_cache()
+    off = getattr(args, "no_cache", False) or cache_opted_out()
+    return contextlib.nullcontext() if off else compilation_cache()
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv)
     try:
         with _logging_for(args), _cache_for(args):
             return int(args.func(args) or 0)

@@ -105,8 +105,8 @@ def point_summary(ds, n_lines: int = 6) -> str:
     out = []
     ratio = ds.attrs.get("common_period", "")
     out.append(
-        f"omega_1 = {float(ds['speed']):g} rad/s: f_L = {ds.attrs['f_L_Hz']:.2f} Hz, "
-        f"f_H = {ds.attrs['f_H_Hz']:.2f} Hz; common period: {ratio}"
+        f"omega_1 = {float(ds['speed']):g} rad/s (line f_L), HP speed {ds.attrs['hp_speed_rad_s']:.2f} rad/s "
+        f"(line f_H); common period: {ratio}"
     )
     branches = [str(b) for b in np.atleast_1d(ds["branch"].values)]
     for b in branches:
@@ -140,7 +140,7 @@ def point_summary(ds, n_lines: int = 6) -> str:
         for k in shown:
             line = d.isel(line=k)
             out.append(
-                f"    {str(line['line_label'].values):>12s} {float(line['line_frequency']):8.2f} Hz   "
+                f"    {str(line['line_label'].values):>12s} {float(line['line_frequency']):8.1f} rad/s   "
                 f"x1 {float(line['line_amplitude_x1']) * _UM:7.3f} um   x2 {float(line['line_amplitude_x2']) * _UM:7.3f} um   "
                 f"Fx {float(line['line_amplitude_Fx']):7.1f} N"
             )

@@ -125,7 +125,7 @@ def _spectrum(ax, ds, name, n_labels=8):
     spec = ds[f"spectrum_{name}"]
     lines = ds["line_frequency"].values
     finite = np.isfinite(lines)
-    f_H = float(ds.attrs["f_H_Hz"])
+    f_L, f_H = float(ds["speed"]), float(ds.attrs["hp_speed_rad_s"])  # the lines f_L, f_H (rad/s)
     shown = lines[finite & (lines < 8 * f_H)]
     f_top = max(3.2 * f_H, 1.1 * np.max(shown, initial=0.0))
     f = ds["frequency"].values
@@ -140,11 +140,16 @@ def _spectrum(ax, ds, name, n_labels=8):
     top = max(np.nanmax(values, initial=0.0), np.nanmax(amps[order], initial=0.0))
     if top > 0:
         ax.set_ylim(top * 1e-5, top * 40)  # headroom for the labels
-    ax.set_xlabel("frequency (Hz)")
+    ax.set_xlabel("angular frequency (rad/s)")
     ax.set_ylabel(f"amplitude of {name} ({unit})")
-    ax.set_title(f"spectrum of {name} (f_L = {float(ds.attrs['f_L_Hz']):.2f} Hz, "
-                 f"f_H = {float(ds.attrs['f_H_Hz']):.2f} Hz)", fontsize="small")
-    return [(ax, float(lines[k]), float(amps[k]), str(labels[k])) for k in order]
+    ax.set_title(f"spectrum of {name} (f_L = {f_L:.1f}, f_H = {f_H:.1f} rad/s)", fontsize="small")
+    return [(ax, float(lines[k]), float(amps[k]), _line_text(str(labels[k]), float(lines[k]), f_L)) for k in order]
+
+
+def _line_text(label: str, frequency: float, f_L: float) -> str:
+    """A line's label; a peak at no combination ``p f_L + q f_H`` of the searched
+    orders (``"?"`` in the dataset) is named by its ratio to f_L, with a ``?``."""
+    return f"{frequency / f_L:.2f} f_L?" if label == "?" else label
 
 
 def plot_response(ds: xr.Dataset, *, branch: str | None = None, rotor: str = "lp",

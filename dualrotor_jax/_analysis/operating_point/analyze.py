@@ -152,7 +152,7 @@ def analyze_point(
         ``revolution``: ``poincare_lp_position/velocity`` (per LP revolution, dofs
         x1, y1, x2, y2); ``hp_revolution``: the same once per HP revolution;
         ``common_period`` (lambda rational only): once per common period;
-        ``frequency`` (Hz): ``spectrum_<signal>``; ``line``: ``line_frequency``,
+        ``frequency`` (rad/s): ``spectrum_<signal>``; ``line``: ``line_frequency``,
         ``line_label``, ``line_p``, ``line_q``, ``line_identified``,
         ``line_amplitude_<signal>``; 0-d: ``amplitude_lp``, ``amplitude_hp``,
         ``dynamic_load`` (Eq. 3, docs/model.md 3), mean forces and ``stressed_rollers``

@@ -60,7 +60,7 @@ def _spectrum_variables(spectrum: Spectrum) -> dict:
         data[f"spectrum_{name}"] = _var("frequency", spectrum.amplitudes[name], unit_of(name),
                                         f"amplitude spectrum of {name} (Blackman-Harris window)")
     lines = spectrum.lines
-    data["line_frequency"] = _var("line", _line_column(lines, "frequency", np.float64), "Hz",
+    data["line_frequency"] = _var("line", _line_column(lines, "frequency", np.float64), "rad/s",
                                   "frequency of the spectral line")
     data["line_p"] = _var("line", _line_column(lines, "p", np.int64), "-", "multiple p of f_L in p f_L + q f_H")
     data["line_q"] = _var("line", _line_column(lines, "q", np.int64), "-", "multiple q of f_H in p f_L + q f_H")
@@ -113,7 +113,7 @@ def _coordinates(recording: Recording, sections: dict, spectrum: Spectrum, n_blo
                           {"units": "1", "long_name": "HP revolution"}),
         "dof": ("dof", np.array(list(SECTION_DOFS)), {"long_name": "degree of freedom"}),
         "frequency": ("frequency", np.arange(spectrum.amplitudes["x1"].size) * spectrum.frequency_step,
-                      {"units": "Hz", "long_name": "frequency"}),
+                      {"units": "rad/s", "long_name": "angular frequency"}),
         "line": ("line", np.arange(len(spectrum.lines)), {"long_name": "spectral line"}),
         "line_label": ("line", _line_column(spectrum.lines, "label", str), {"long_name": "combination p f_L + q f_H"}),
         "block": ("block", np.arange(n_blocks), {"units": "1", "long_name": "block of the sweep's record length"}),
@@ -133,8 +133,7 @@ def _attributes(window: RecordedWindow, speeds: np.ndarray, lines: LineOptions,
     return dict(
         title="dualrotor-jax operating point: time histories, Poincare sections, spectrum (Figs. 5-8)",
         speed_rad_s=speed,
-        f_L_Hz=window.f_L,
-        f_H_Hz=window.f_H,
+        hp_speed_rad_s=window.f_H * 2 * np.pi,
         speed_ratio=window.lam,
         common_period=(f"lambda = {ratio[0]}/{ratio[1]}: {ratio[1]} LP revolutions = {ratio[0]} HP revolutions"
                        if ratio else "none (lambda is not a ratio of small integers)"),

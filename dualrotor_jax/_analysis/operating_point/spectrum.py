@@ -9,7 +9,8 @@
   ``prominence`` times the local floor are matched, within 1.5 bins, to
   ``p f_L + q f_H`` with ``|p| + |q| <= max_order``, the lowest order winning where
   lambda is rational and combinations coincide; unmatched peaks are kept after the
-  identified ones, labelled ``"?"``. Line amplitudes are then measured by a
+  identified ones, labelled ``"?"`` (a peak at no combination of order up to
+  ``max_order``: a higher harmonic, a roller-passing or a sub-harmonic line). Line amplitudes are then measured by a
   least-squares fit of sinusoids at the identified frequencies (exact for any window
   length).
 """
@@ -97,9 +98,9 @@ class LineOptions:
 class Spectrum:
     """The spectra and lines of a recorded window.
 
-    ``frequency_step`` (Hz): the bin width ``1 / (N dt)``; ``amplitudes``: per signal,
-    the amplitude spectrum on bins ``k * frequency_step`` (the signal's units);
-    ``lines``: rows ``frequency`` (Hz), ``p``, ``q``, ``label``, ``identified``,
+    ``frequency_step`` (rad/s): the bin width ``2 pi / (N dt)``; ``amplitudes``: per
+    signal, the amplitude spectrum on bins ``k * frequency_step`` (the signal's units);
+    ``lines``: rows ``frequency`` (rad/s), ``p``, ``q``, ``label``, ``identified``,
     ``amps`` (per signal), ``weight``, identified lines first; ``line_power``: per
     signal, the variance the identified lines carry (``sum a^2 / 2``).
     """
@@ -223,10 +224,14 @@ def _identify_lines(t, signals, spectra, df, f_L, f_H, options: LineOptions):
 
 def line_spectrum(t: np.ndarray, signals: dict, f_L: float, f_H: float, options: LineOptions) -> Spectrum:
     """Spectra and combination lines of ``signals`` sampled at the uniform times ``t``
-    (s), for the LP and HP rotation frequencies ``f_L`` and ``f_H`` (Hz)."""
+    (s), for the LP and HP rotation frequencies ``f_L`` and ``f_H`` (Hz); the bins and
+    line frequencies of the result are angular frequencies (rad/s), the package's one
+    unit of speeds and frequencies."""
     N = t.size
     df = 1.0 / (N * (t[1] - t[0]))
     w = _blackman_harris(N)
     spectra = {name: _amplitude_spectrum(x, w) for name, x in signals.items()}
     rows, power = _identify_lines(t, signals, spectra, df, f_L, f_H, options)
-    return Spectrum(df, spectra, rows, power)
+    for row in rows:  # cycles/s -> rad/s at the boundary; the matching above is in Hz
+        row["frequency"] = 2 * math.pi * row["frequency"]
+    return Spectrum(2 * math.pi * df, spectra, rows, power)
