@@ -24,6 +24,8 @@ from ._params.groups import RotorParams as RotorParams
 from ._params.groups import ThermalParams as ThermalParams
 from ._params.groups import default_params as default_params
 from ._params.groups import parameter_table as parameter_table
+from ._params.groups import parameter_metadata as parameter_metadata
+from ._params.groups import format_parameter_table as format_parameter_table
 from ._params.groups import resolve_name as resolve_name
 from ._params.batch import stack_params as stack_params
 from ._params.batch import unstack_params as unstack_params

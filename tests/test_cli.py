@@ -126,7 +126,8 @@ def test_global_options_either_side_of_the_subcommand(where, options, tmp_path):
     args = [*options, "run", missing] if where == "before" else ["run", missing, *options]
     done = _dualrotor(*args)
     assert done.returncode == 2, (args, done.stderr)
-    assert done.stderr.startswith("dualrotor: error:") and "missing.toml" in done.stderr, (args, done.stderr)
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith("dualrotor: error:") and "missing.toml" in last, (args, done.stderr)
     assert ("Traceback" in done.stderr) == ("--debug" in options)  # --debug shows the refusal's traceback
 
 
@@ -140,3 +141,18 @@ def test_help_names_the_cache_of_this_environment(tmp_path):
     text = _dualrotor("run", "--help", env={"XDG_CACHE_HOME": str(cache), "COLUMNS": "1000"}).stdout
     assert f"({cache / 'dualrotor-jax' / 'jax'};" in text
     assert "~/.cache" not in text
+
+
+def test_params_lists_every_parameter_with_value_unit_bound_and_source(tmp_path):
+    out = tmp_path / "params.csv"
+    done = _dualrotor("params", "--param", 'delta0="6 um"', "--csv", str(out), "-q")
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].split()[:5] == ["name", "group", "symbol", "value", "unit"]
+    delta0 = next(line for line in lines if line.startswith("delta0 "))
+    assert " 6  µm " in delta0 and "0 to 1000" in delta0 and "given" in delta0
+    import pandas as pd
+
+    table = pd.read_csv(out).set_index("name")  # the file keeps SI
+    assert table.loc["delta0", "value"] == 6e-6 and table.loc["delta0", "unit"] == "m"
+    assert len(table) == len(dj.parameter_metadata())

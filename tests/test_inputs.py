@@ -116,7 +116,7 @@ def test_point_refuses_bad_speeds_and_boolean_params_before_compiling(capsys):
 
 # -- physical bounds ---------------------------------------------------------------------
 def test_every_parameter_has_documented_bounds_that_hold_its_default():
-    table = {m.name: m for m in dj.parameter_table()}
+    table = {m.name: m for m in dj.parameter_metadata()}
     assert set(BOUNDS) == set(table)
     p = dj.default_params()
     for name, meta in table.items():

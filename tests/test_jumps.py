@@ -77,7 +77,7 @@ def test_two_loops_recovered():
         assert float(j["omega_up"]) == pytest.approx(hi + H / 2)
         assert float(j["omega_down"]) == pytest.approx(lo - H / 2)
         assert float(j["bistable_width"]) == pytest.approx(hi - lo + H)
-        assert float(j["bistable_lo"]) == lo and float(j["bistable_hi"]) == hi
+        assert float(j["differ_lo"]) == lo and float(j["differ_hi"]) == hi
         d_up, d_down = expected(up, down, lo, hi)
         assert float(j["jump_up"]) == pytest.approx(d_up)
         assert float(j["jump_down"]) == pytest.approx(d_down)
@@ -91,7 +91,7 @@ def test_two_loops_recovered():
 def test_attrs_and_units():
     up, down = loop_curves(LOOPS)
     jumps = find_jumps(as_dataset(up, down))
-    for name in ("omega_up", "omega_down", "bistable_width", "bistable_lo", "bistable_hi"):
+    for name in ("omega_up", "omega_down", "bistable_width", "differ_lo", "differ_hi"):
         assert jumps[name].attrs["units"] == "rad/s"
         assert jumps[name].attrs["long_name"]
     for name in ("jump_up", "jump_down"):
@@ -114,7 +114,7 @@ def test_smeared_jump_is_one_jump():
     a = jumps.sel(region="A")
     assert float(a["omega_up"]) == 680.0
     assert float(a["jump_up"]) == pytest.approx(445.0 - BASE)
-    assert float(a["bistable_hi"]) == 690.0  # the intermediate point still differs
+    assert float(a["differ_hi"]) == 690.0  # the intermediate point still differs
     assert float(a["omega_down"]) == 670.0
 
 
@@ -138,7 +138,7 @@ def test_lag_on_steep_flank_is_not_a_loop():
     assert int(jumps["n_regions"]) == 0
     kept = find_jumps(as_dataset(up, down), require_jump=False)
     assert int(kept["n_regions"]) == 1
-    assert float(kept["bistable_lo"].sel(region="A")) == 870.0
+    assert float(kept["differ_lo"].sel(region="A")) == 870.0
     assert np.isnan(float(kept["omega_up"].sel(region="A")))
 
 

@@ -32,7 +32,7 @@ def test_bundled_spec_is_the_projects():
 
 
 def test_calibrated_values_are_labelled():
-    table = {m.name: m for m in dj.parameter_table()}
+    table = {m.name: m for m in dj.parameter_metadata()}
     for name in ("m1", "m2", "k1", "k3", "c2", "l4", "Jp2"):
         assert table[name].calibrated
         assert "calibrated" in dj.RotorParams.__doc__

@@ -74,17 +74,17 @@ def test_loops_are_named_after_the_critical_speed_they_lie_nearer(loops, named):
     for r in "AB":
         got = j.sel(region=r)
         if r in named:
-            assert (got.bistable_lo.item(), got.bistable_hi.item()) == named[r]
+            assert (got.differ_lo.item(), got.differ_hi.item()) == named[r]
         else:  # absent: NaN, not filled by the other loop
-            assert all(np.isnan(got[v].item()) for v in ("omega_up", "omega_down", "bistable_lo", "jump_up"))
+            assert all(np.isnan(got[v].item()) for v in ("omega_up", "omega_down", "differ_lo", "jump_up"))
     assert json.loads(j.attrs["jump_detection"])["regions"] == "physical"
 
 
 def test_order_labels_remain_available_and_are_ordinal():
     j = dj.find_jumps(synthetic([(840.0, 890.0)]), regions="order")
-    assert j.bistable_lo.sel(region="A").item() == 840.0  # ordinal: the only loop is "A"
+    assert j.differ_lo.sel(region="A").item() == 840.0  # ordinal: the only loop is "A"
     assert "critical_speed" not in j
-    assert dj.find_jumps(synthetic([(840.0, 890.0)], parameters=None)).bistable_lo.sel(region="A").item() == 840.0
+    assert dj.find_jumps(synthetic([(840.0, 890.0)], parameters=None)).differ_lo.sel(region="A").item() == 840.0
 
 
 def test_two_loops_on_one_side_keep_the_larger():
@@ -93,7 +93,7 @@ def test_two_loops_on_one_side_keep_the_larger():
     with pytest.warns(UserWarning, match="shared a side"):
         j = dj.find_jumps(ds)
     assert int(j.n_regions) == 2
-    assert j.bistable_lo.sel(region="B").item() == 840.0 and np.isnan(j.omega_up.sel(region="A").item())
+    assert j.differ_lo.sel(region="B").item() == 840.0 and np.isnan(j.omega_up.sel(region="A").item())
 
 
 def test_bad_region_options():
@@ -113,10 +113,10 @@ def test_defaults_name_the_loops_at_their_critical_speeds(default_sweep_coarse):
     ds = default_sweep_coarse
     phys = dj.find_jumps(ds)
     order = dj.find_jumps(ds, regions="order")
-    for v in ("omega_up", "omega_down", "bistable_lo", "bistable_hi", "jump_up", "jump_down"):
+    for v in ("omega_up", "omega_down", "differ_lo", "differ_hi", "jump_up", "jump_down"):
         xr.testing.assert_equal(phys[v], order[v])
     for r in "AB":
-        lo, hi = phys.bistable_lo.sel(region=r).item(), phys.bistable_hi.sel(region=r).item()
+        lo, hi = phys.differ_lo.sel(region=r).item(), phys.differ_hi.sel(region=r).item()
         assert lo - 30.0 <= phys.critical_speed.sel(region=r).item() <= hi + 30.0, r
     cut = ds.copy()
     below = ds.speed < 760.0

@@ -137,7 +137,7 @@ def test_resume_of_a_different_study_is_refused(tmp_path):
 
 
 # -- property-based tests of the validators -------------------------------------
-TABLE = {m.name: m for m in dj.parameter_table()}
+TABLE = {m.name: m for m in dj.parameter_metadata()}
 RULED = sorted(n for n, m in TABLE.items() if m.rule != "finite")
 
 

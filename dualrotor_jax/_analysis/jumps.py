@@ -27,9 +27,9 @@ __all__ = ["find_jumps", "jump_table"]
 _OUTPUTS: dict[str, tuple[str, str]] = {
     "omega_down": ("speed", "run-down jump speed"),
     "omega_up": ("speed", "run-up jump speed"),
-    "bistable_width": ("speed", "bi-stable interval width omega_up - omega_down"),
-    "bistable_lo": ("speed", "lowest speed at which run-up and run-down differ in the region"),
-    "bistable_hi": ("speed", "highest speed at which run-up and run-down differ in the region"),
+    "bistable_width": ("speed", "width omega_up - omega_down of the bi-stable interval [omega_down, omega_up]"),
+    "differ_lo": ("speed", "lowest speed at which run-up and run-down differ in the region"),
+    "differ_hi": ("speed", "highest speed at which run-up and run-down differ in the region"),
     "jump_up": ("value", "run-up jump amplitude (size of the drop)"),
     "jump_down": ("value", "run-down jump amplitude (size of the rise)"),
 }
@@ -126,7 +126,7 @@ def _point(
         prev_hi = regions[j - 1].hi if j > 0 else 0
         next_lo = regions[j + 1].lo if j + 1 < len(regions) else n - 1
         row = dict.fromkeys(_OUTPUTS, math.nan)
-        row["bistable_lo"], row["bistable_hi"] = float(s[r.lo]), float(s[r.hi])
+        row["differ_lo"], row["differ_hi"] = float(s[r.lo]), float(s[r.hi])
         # Run-up: the abrupt drop nearest the region's upper end, searched from the
         # step leaving the region back into it.
         steps = range(min(r.hi, n - 2), r.lo - 1, -1)
@@ -322,7 +322,7 @@ def find_jumps(
     3. Maximal runs of differing speeds are candidate regions; runs separated by fewer
        than ``min_gap`` agreeing speeds are merged (a stray agreeing speed inside a
        loop), then regions with fewer than ``min_speeds`` speeds are dropped.
-       ``bistable_lo`` / ``bistable_hi`` are a region's first / last differing speed.
+       ``differ_lo`` / ``differ_hi`` are a region's first / last differing speed.
     4. A step between neighbouring speeds is *abrupt* where its size exceeds
        ``jump_rtol`` times the local level ``max(|v_k|, |v_k+1|)`` and also ``atol``.
        The run-up jump is the abrupt **drop** (with rising speed) nearest the region's
@@ -345,8 +345,8 @@ def find_jumps(
        the lower branch; the bi-stable interval so defined lies inside the sampled
        speeds where the branches differ, and a loop that only one grid speed resolves
        has zero width. For a clean one-step jump on a grid of step h, "midpoint" gives
-       ``omega_down = bistable_lo - h/2``, ``omega_up = bistable_hi + h/2``, "last"
-       gives ``omega_down = bistable_lo``, ``omega_up = bistable_hi``.
+       ``omega_down = differ_lo - h/2``, ``omega_up = differ_hi + h/2``, "last"
+       gives ``omega_down = differ_lo``, ``omega_up = differ_hi``.
        ``bistable_width = omega_up - omega_down`` (NaN where either jump is missing;
        it would be negative only for curves that are not hysteresis loops).
     6. With ``require_jump`` (default), a region with neither a run-up drop nor a
@@ -357,7 +357,7 @@ def find_jumps(
     7. Regions are named. ``regions="physical"``: "A" is the loop the HP unbalance
        drives through the contact mode, "B" the loop the LP unbalance drives (the
        paper's regions), each loop named after the contact mode's critical speed it
-       lies nearer to (its centre ``sqrt(bistable_lo bistable_hi)`` below or above
+       lies nearer to (its centre ``sqrt(differ_lo differ_hi)`` below or above
        ``sqrt(omega_A* omega_B*)``, the critical speeds of the 1xHP and 1xLP lines;
        see :mod:`dualrotor_jax._analysis.regions`). A region with no loop is NaN,
        whatever the other region holds; where two loops fall on one side, the one with
@@ -412,7 +412,7 @@ def find_jumps(
     xarray.Dataset
         Dims: the grid dims of ``ds[var]`` (their coords kept) and ``region``
         (coords ``"A"``, ``"B"``, ...). Variables ``omega_up``, ``omega_down``,
-        ``bistable_width``, ``bistable_lo``, ``bistable_hi`` (units of ``speed``,
+        ``bistable_width``, ``differ_lo``, ``differ_hi`` (units of ``speed``,
         rad/s), ``jump_up``, ``jump_down`` (units of ``var``; no ``units`` attr where
         ``var`` has none), NaN where a region or its jump is absent, and ``n_regions``
         (regions found at each grid point, before ``max_regions``). The thresholds

@@ -200,7 +200,7 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
         ``omega_down_uncertainty``, ``bistable_width_uncertainty`` (rad/s): half the
         fine interval a jump lies in (half the coarse one where the fine sequence
         showed no abrupt step, which keeps the coarse values; a ``UserWarning`` says
-        how many). ``bistable_lo`` / ``bistable_hi`` stay on the coarse grid. The
+        how many). ``differ_lo`` / ``differ_hi`` stay on the coarse grid. The
         attr ``jump_refinement`` (JSON) records the resolution and the counts.
     """
     resolution = _resolution(resolution)

@@ -10,8 +10,8 @@ e2) meets it at the critical speed ``omega_A*``, ``omega1`` (LP unbalance e1) at
 the excitation's sense, the contact mode is the one whose resonance drives the
 bearing hardest: the largest relative displacement at the bearing in the linearised
 unbalance response (:func:`bearing_response`). A loop is named after the critical
-speed it lies nearer to, in ratio: "A" where its centre ``sqrt(bistable_lo
-bistable_hi)`` lies below the boundary ``sqrt(omega_A* omega_B*)``, else "B". A grid
+speed it lies nearer to, in ratio: "A" where its centre ``sqrt(differ_lo
+differ_hi)`` lies below the boundary ``sqrt(omega_A* omega_B*)``, else "B". A grid
 point with one loop names that loop so; the other region is NaN there, never filled
 by relabelling.
 
@@ -177,7 +177,7 @@ def _total_jump(row: dict) -> float:
 
 def assign_regions(rows: list[dict], boundary: float) -> tuple[list[dict | None], int]:
     """``([row of A or None, row of B or None], dropped)``: each loop named after the
-    side of ``boundary`` (rad/s) its centre ``sqrt(bistable_lo bistable_hi)`` lies on;
+    side of ``boundary`` (rad/s) its centre ``sqrt(differ_lo differ_hi)`` lies on;
     where two loops share a side, the one with the larger total jump is kept and the
     other counted in ``dropped``. No loop is named where the boundary is NaN."""
     named: list[dict | None] = [None, None]
@@ -185,7 +185,7 @@ def assign_regions(rows: list[dict], boundary: float) -> tuple[list[dict | None]
         return named, len(rows)
     dropped = 0
     for row in rows:
-        side = 0 if math.sqrt(row["bistable_lo"] * row["bistable_hi"]) < boundary else 1
+        side = 0 if math.sqrt(row["differ_lo"] * row["differ_hi"]) < boundary else 1
         if named[side] is not None:
             dropped += 1
             if _total_jump(row) <= _total_jump(named[side]):

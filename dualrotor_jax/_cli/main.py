@@ -9,6 +9,7 @@
     dualrotor plot OUT.h5 --bode 1xLP [--polar 1xLP] [--order-map] [--rotor lp|hp|force] [--at e1=4e-6] [-o DIR]
     dualrotor campbell [STUDY.toml] [--param NAME=VALUE ...] [--bearing open|static|VALUE] --plot DIR
     dualrotor export OUT.h5 --csv OUT.csv
+    dualrotor params [STUDY.toml] [--param NAME=VALUE ...] [--csv OUT.csv]
     dualrotor point --speed 675 --branch up [--plot DIR] [-o OUT.h5]
 
 ``python -m dualrotor_jax`` with no arguments runs the default study (the default
@@ -37,7 +38,7 @@ import sys
 import numpy as np
 import xarray as xr
 
-from .._analysis.jump_report import format_jump_frame, jump_frame
+from .._analysis.jump_report import column_help, format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
 from .._engine.batched import default_threads
@@ -58,6 +59,7 @@ from .errors import report_error
 from .maps import add_map_arguments, plot_maps
 from .orders import add_order_arguments, plot_orders, wants_orders
 from .export import add_parser as add_export_parser
+from .params import add_parser as add_params_parser
 from .point import add_parser as add_point_parser
 from .point import parse_speeds
 
@@ -104,7 +106,7 @@ def _resolution_arg(text: str):
 def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
     """The jump table of a result's dynamic load, refined where ``resolution`` is given."""
     if resolution is None:
-        lines = [f"{head}jumps of the dynamic load:"]
+        lines = [f"{head}jumps of the dynamic load (columns: dualrotor info --help):"]
         jumps = find_jumps(ds, "dynamic_load")
     else:
         lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s (+- the uncertainty columns):"]
@@ -232,7 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"dualrotor-jax {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    run = sub.add_parser("run", help="run a study file (or the default study)")
+    tables = dict(epilog="The jump table's columns (speeds in rad/s):\n" + column_help(),
+                  formatter_class=argparse.RawDescriptionHelpFormatter)
+    run = sub.add_parser("run", help="run a study file (or the default study)", **tables)
     run.add_argument("study", nargs="?", help="study TOML file, or the name of a study shipped with the package (default, paper, fig09_dynamic_load, ...); default: the default run-up / run-down")
     run.add_argument("-o", "--output", help="output HDF5 file (default: <study name>.h5)")
     run.add_argument("--plot", metavar="DIR", help="also write PNG figures into DIR")
@@ -251,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on an existing Dask cluster (tcp://host:port)")
     run.set_defaults(func=_cmd_run)
 
-    info = sub.add_parser("info", help="describe a result file: dims, grid, failures, jumps")
+    info = sub.add_parser("info", help="describe a result file: dims, grid, failures, jumps", **tables)
     info.add_argument("file")
     info.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s from the file's stored end states")
     info.set_defaults(func=_cmd_info)
@@ -269,6 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_point_parser(sub)
     add_campbell_parser(sub)
     add_export_parser(sub)
+    add_params_parser(sub)
     for command in (parser, *sub.choices.values()):
         _add_global_options(command)
     return parser

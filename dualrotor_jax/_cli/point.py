@@ -72,13 +72,18 @@ def _parse_value(text: str):
 
 
 def _parse_params(items):
+    return default_params(**param_overrides(items))
+
+
+def param_overrides(items) -> dict:
+    """``{name: value}`` of ``--param NAME=VALUE`` items (values as :func:`_parse_value`)."""
     overrides = {}
     for item in items:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise InputError(f"--param {item!r}: expected NAME=VALUE.")
         overrides[name.strip()] = _parse_value(value.strip())
-    return default_params(**overrides)
+    return overrides
 
 
 def parse_speeds(text):

@@ -23,6 +23,7 @@ import jax
 import numpy as np
 
 from .bounds import check_bounds
+from .display import format_parameter_frame, group_text, parameter_frame
 from .errors import InputError
 from .spec import (
     ParamMeta,
@@ -42,6 +43,8 @@ __all__ = [
     "default_params",
     "resolve_name",
     "parameter_table",
+    "parameter_metadata",
+    "format_parameter_table",
     "overrides_of",
 ]
 
@@ -173,6 +176,8 @@ _GROUPS = {
     "operating": OperatingParams,
     "thermal": ThermalParams,
 }
+for _cls in _GROUPS.values():  # values with units, not the shapes of arrays
+    _cls.__repr__ = group_text
 
 
 def _concrete(*xs) -> bool:
@@ -218,6 +223,10 @@ class Params(eqx.Module):
                     f"ThermalParams.d_H (HP seat diameter) = {t.d_H} m must exceed the "
                     f"outer race diameter 2 r_o = {2 * b.r_o} m (Eq. 11)."
                 )
+
+    def __repr__(self) -> str:
+        groups = ",\n".join(f"  {g}={group_text(getattr(self, g), '  ')}" for g in _GROUPS)
+        return f"Params(\n{groups},\n  allow_out_of_bounds={self.allow_out_of_bounds}\n)"
 
     # -- derived ------------------------------------------------------------------
     @property
@@ -352,9 +361,25 @@ def resolve_name(name: str) -> ParamMeta:
         raise InputError(f"unknown parameter {name!r}.{hint}") from None
 
 
-def parameter_table() -> list[ParamMeta]:
-    """Metadata of every parameter, in group order."""
+def parameter_metadata() -> list[ParamMeta]:
+    """Metadata of every parameter (:class:`ParamMeta`), in group order."""
     return [m for cls in _GROUPS.values() for m in group_meta(cls).values()]
+
+
+def parameter_table(params: Params | None = None):
+    """Every parameter of ``params`` (default: :func:`default_params`) as a
+    :class:`pandas.DataFrame`, one row per parameter (index: its name), in group
+    order: ``group``, ``symbol`` (the paper's), ``value`` and ``unit`` (µm for the
+    clearance and unbalances, mm²/s for the oil's viscosity, SI otherwise), the
+    physical bounds ``low`` and ``high`` in the same unit, ``source`` and
+    ``description``. :func:`format_parameter_table` gives it as text."""
+    return parameter_frame(Params() if params is None else params, _GROUPS, Params())
+
+
+def format_parameter_table(params: Params | None = None) -> str:
+    """:func:`parameter_table` as text: name, group, symbol, value, unit, bounds and
+    source, one parameter a line (``dualrotor params`` prints it)."""
+    return format_parameter_frame(parameter_table(params))
 
 
 def default_params(**overrides) -> Params:
@@ -387,7 +412,7 @@ def overrides_of(params: Params, names=None) -> dict:
     defaults = Params()
     options = {"allow_any_lam": params.operating.allow_any_lam, "allow_out_of_bounds": params.allow_out_of_bounds}
     if names is None:
-        chosen = [m.name for m in parameter_table() if np.any(np.asarray(params.get(m.name)) != np.asarray(defaults.get(m.name)))]
+        chosen = [m.name for m in parameter_metadata() if np.any(np.asarray(params.get(m.name)) != np.asarray(defaults.get(m.name)))]
         recorded = [k for k, on in options.items() if on]
     else:
         names = list(names)
