@@ -62,8 +62,8 @@ def test_display_units_have_a_real_micro_and_degree_sign(small):
     _, study, _ = small
     assert "[µm]" in sweep_figure(study, "amplitude_lp").axes[0].get_ylabel()
     assert "[°C]" in sweep_figure(study, "T_r").axes[0].get_ylabel()
-    legend = [t.get_text() for t in sweep_figure(study, "F_b").axes[0].get_legend().get_texts()]
-    assert "delta0 = 8 µm (up)" in legend
+    legend = [t.get_text() for t in sweep_figure(study, "F_b").legends[0].get_texts()]
+    assert "delta0 = 8 µm" in legend
 
 
 def test_bit_fields_are_drawn_as_categories(small):
@@ -96,7 +96,8 @@ def _synthetic_jumps():
 
 def test_jump_table_in_display_units_with_one_precision_per_column():
     frame = jump_frame(_synthetic_jumps(), skip_empty=True)
-    assert list(frame["delta0 [µm]"]) == pytest.approx([8.0, 10.0])
+    assert list(frame.index.get_level_values("delta0 [µm]")) == pytest.approx([8.0, 10.0])
+    assert list(frame.index.get_level_values("region")) == ["A", "A"]  # one row per grid point and region
     # the loop's edges: the run-up drops after 690, the run-down rises below 670
     assert list(frame["omega_up [rad/s]"]) == [695.0, 695.0]
     assert list(frame["omega_down [rad/s]"]) == [665.0, 665.0]
@@ -107,6 +108,18 @@ def test_jump_table_in_display_units_with_one_precision_per_column():
         k = [h.split("[")[0] for h in header if not h.startswith("[")].index(col)
         decimals = {len(line.split()[k].partition(".")[2]) for line in lines[1:]}
         assert len(decimals) == 1, (col, lines)
+    # the width is the interval [omega_down, omega_up]; differ_lo/hi lie inside it
+    assert list(frame["bistable_width [rad/s]"]) == list(frame["omega_up [rad/s]"] - frame["omega_down [rad/s]"])
+    assert all(frame["omega_down [rad/s]"] < frame["differ_lo [rad/s]"])
+    assert all(frame["differ_hi [rad/s]"] < frame["omega_up [rad/s]"])
+
+
+def test_rounding_a_jump_table_keeps_its_grid_points_apart():
+    """Grid values are the index: rounding the numbers never makes two grid points
+    (lambda 1.2 and 1.25) read as one region on two rows."""
+    jumps = _synthetic_jumps().assign_coords(delta0=("delta0", [1.2e-6, 1.25e-6], {"units": "m"}))
+    rounded = jump_frame(jumps, skip_empty=True).round(1)
+    assert list(rounded.index.get_level_values(0)) == pytest.approx([1.2, 1.25])
 
 
 def test_export_csv_is_the_data(small, tmp_path, capsys):

@@ -19,7 +19,10 @@ import xarray as xr
 import dualrotor_jax as dj
 from dualrotor_jax._analysis.operating_point import analyze_point, classify_response, commensurate_ratio, line_label
 from dualrotor_jax._cli.point import add_parser
-from dualrotor_jax._plot.operating_point import plot_branches, plot_response, save_point_figures
+from dualrotor_jax._plot.operating_point import (
+    plot_bearing_forces, plot_branches, plot_orbits, plot_response, save_point_figures,
+)
+from dualrotor_jax._plot.text_check import text_problems
 
 #: Few speeds: enough for the speed steps' transients to have decayed at the last.
 LINEAR_SPEEDS = np.array([655.0, 665.0, 675.0])
@@ -243,6 +246,19 @@ def test_branch_figures(bistable, tmp_path):
     assert len(paths) == 7 and all((tmp_path / p).stat().st_size > 10_000 for p in paths)
     fig = plot_branches(pt)
     assert len(fig.axes) == 10
+
+
+def test_point_figures_are_legible(bistable, linear_point):
+    """No text over another and none cut off, in every figure of an operating point
+    (dualrotor_jax._plot.text_check); unidentified spectral peaks are marked and
+    explained in a legend, not labelled "?"."""
+    _, pt = bistable
+    figures = [plot_branches(pt), plot_response(linear_point), plot_response(linear_point, rotor="hp")]
+    for b in ("up", "down"):
+        figures += [plot_response(pt, branch=b), plot_orbits(pt, branch=b), plot_bearing_forces(pt, branch=b)]
+    for fig in figures:
+        assert text_problems(fig) == [], fig.axes[0].get_title()
+        assert not any(t.get_text() == "?" for ax in fig.axes for t in ax.texts)
 
 
 # -- dataset, figures, command line, validation -------------------------------------

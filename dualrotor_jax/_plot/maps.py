@@ -4,7 +4,8 @@ grid point such as the largest T_r) over a 2-D grid of a study.
 
 One cell per grid point, in grid order (the values need not be evenly spaced), axes
 and colour bar in display units (um for lengths in m), each cell annotated with its
-value; NaN cells (no loop there) are hatched grey and read "NaN", never coloured.
+value; NaN cells (no loop there) are hatched grey and read "NaN", never coloured, and
+a legend below the axes says what NaN means.
 """
 
 from __future__ import annotations
@@ -121,10 +122,13 @@ def plot_map(data, var: str | None = None, *, x: str, y: str, region: str | None
             ax.add_patch(_nan_cell(j, i))
             ax.text(j + 0.5, i + 0.5, "NaN", ha="center", va="center", fontsize=7, color="0.3")
     _axis_labels(ax, grid, x, y)
-    long_name = grid.attrs.get("long_name", var or grid.name or "")
+    long_name = str(grid.attrs.get("long_name", var or grid.name or ""))
+    long_name = long_name[:1].upper() + long_name[1:]
     fig.colorbar(mesh, ax=ax, label=f"{var or grid.name} [{unit}]" if unit else str(var or grid.name))
     ax.set_title(title or (f"{long_name}, region {region}" if region else long_name), fontsize="small")
-    fig.text(0.01, 0.005, "hatched: NaN (no loop there, or the loop lacks this jump)", fontsize=6, color="0.35")
+    if not np.all(np.isfinite(values)):  # a legend below the axes, placed by the layout
+        fig.legend([_nan_cell(0, 0)], ["NaN: no loop there, or the loop lacks this jump"], loc="outside lower left",
+                   fontsize=7, frameon=False)
     if path is not None:
         path = pathlib.Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,9 @@ window; axes label themselves from the variables' ``long_name`` and ``units``.
 
 from __future__ import annotations
 
+import json
 import os
+import textwrap
 
 import numpy as np
 import xarray as xr
@@ -66,7 +68,7 @@ def _time_history(ax, ds, name, revolutions, color="C0"):
     ax.plot(d["time"].values, v.values * scale, lw=0.7, color=color)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"{name} ({unit})")
-    ax.set_title(v.attrs["long_name"], fontsize="small")
+    ax.set_title(textwrap.fill(v.attrs["long_name"], 48), fontsize="small")
 
 
 def _orbit(ax, ds, rotor, revolutions):
@@ -143,13 +145,14 @@ def _spectrum(ax, ds, name, n_labels=8):
     ax.set_xlabel("angular frequency (rad/s)")
     ax.set_ylabel(f"amplitude of {name} ({unit})")
     ax.set_title(f"spectrum of {name} (f_L = {f_L:.1f}, f_H = {f_H:.1f} rad/s)", fontsize="small")
-    return [(ax, float(lines[k]), float(amps[k]), _line_text(str(labels[k]), float(lines[k]), f_L)) for k in order]
-
-
-def _line_text(label: str, frequency: float, f_L: float) -> str:
-    """A line's label; a peak at no combination ``p f_L + q f_H`` of the searched
-    orders (``"?"`` in the dataset) is named by its ratio to f_L, with a ``?``."""
-    return f"{frequency / f_L:.2f} f_L?" if label == "?" else label
+    named = [k for k in order if str(labels[k]) != "?"]
+    others = [k for k in order if str(labels[k]) == "?"]
+    if others:  # peaks at no combination p f_L + q f_H of the searched orders
+        order_max = json.loads(ds.attrs.get("line_identification", "{}")).get("max_order", 6)
+        ax.plot(lines[others], amps[others], ls="none", marker="x", ms=5, color="0.35",
+                label=f"peak at no p f_L + q f_H (|p| + |q| <= {order_max})")
+        ax.legend(fontsize="x-small", loc="upper right")
+    return [(ax, float(lines[k]), float(amps[k]), str(labels[k])) for k in named]
 
 
 def plot_response(ds: xr.Dataset, *, branch: str | None = None, rotor: str = "lp",

@@ -20,12 +20,14 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from .._results.display import display_unit
+from .line_labels import place_free
 from .operating_point import _new_figure
+from .style import DIRECTION, colour
 
 __all__ = ["plot_bode", "plot_polar", "plot_order_map"]
 
 _ROTORS = {"lp": "LP rotor", "hp": "HP rotor", "force": "bearing force"}
-_DIRECTION_STYLE = {"up": dict(ls="-", marker=".", color="tab:blue"), "down": dict(ls="--", marker=".", color="tab:red")}
+_DIRECTION_STYLE = {d: dict(ls=s["ls"], marker=".", color=s["color"]) for d, s in DIRECTION.items()}
 
 
 def _checked(ds, rotor: str, order: str | None = None) -> xr.Dataset:
@@ -90,7 +92,7 @@ def plot_bode(ds: xr.Dataset, order: str = "1xLP", rotor: str = "lp", path=None,
     bottom.set_xlabel("LP speed omega_1 [rad/s]")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
-    top.legend(fontsize=8)
+    fig.legend(loc="outside right upper", fontsize=8)
     top.set_title(title or f"Bode plot: {_ROTORS[rotor]}, order {order}", fontsize="small")
     return _save(fig, path)
 
@@ -99,24 +101,48 @@ def plot_polar(ds: xr.Dataset, order: str = "1xLP", rotor: str = "lp", path=None
                title: str | None = None) -> Figure:
     """Polar plot of one order: the response ``A exp(-i lag)`` traced over speed
     (radius: amplitude, angle: phase lag, clockwise from the order angle at 0), run-up
-    solid and run-down dashed, the first and last speeds and the amplitude peak
-    annotated (rad/s); returns the Figure and, with ``path``, writes a PNG."""
+    solid and run-down dashed, the run-up's speeds annotated (rad/s) at round values
+    about a tenth of the range apart and at the amplitude peak, where a label has room
+    (none near the centre, none over another text); returns the Figure and, with
+    ``path``, writes a PNG."""
     ds = _checked(ds, rotor, order)
     fig = _new_figure((6.2, 6.2))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("E")
     ax.set_theta_direction(-1)  # lag grows clockwise
+    named = []
     for d in _directions(ds, direction):
         w = ds.speed.values
         amp, unit = _amplitude(ds, rotor, order, d)
         lag = np.radians(ds[f"order_phase_{rotor}"].sel(order=order, direction=d).values)
         ax.plot(lag, amp, label=f"run-{d}", **_DIRECTION_STYLE[d])
-        if np.any(np.isfinite(amp)):
-            for i in sorted({0, len(w) - 1, int(np.nanargmax(amp))}):
-                ax.annotate(f"{w[i]:.0f}", (lag[i], amp[i]), xytext=(4, 4), textcoords="offset points", fontsize=7)
-    ax.set_title(title or f"Polar plot: {_ROTORS[rotor]}, order {order} [{unit}; lag clockwise]", fontsize="small")
-    ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(-0.1, -0.1))
+        if not named and np.any(np.isfinite(amp)):
+            named = [(ax, (lag[i], amp[i]), f"{w[i]:.0f}", _POLAR_OFFSETS) for i in _speeds_to_name(w, amp)]
+    ax.set_title(title or f"Polar plot: {_ROTORS[rotor]}, order {order} [{unit}; lag clockwise]\n"
+                          "labels: LP speed [rad/s]", fontsize="small")
+    fig.legend(loc="outside lower center", ncol=2, fontsize=8)
+    place_free(fig, named)
     return _save(fig, path)
+
+
+#: Where a polar plot's speed label may sit (points from its point), tried in order.
+_POLAR_OFFSETS = [(0, 4), (12, 2), (-12, 2), (0, -12), (14, -10), (-14, -10)]
+
+
+def _speeds_to_name(w: np.ndarray, amp: np.ndarray) -> list[int]:
+    """Indices of the speeds a polar plot names: the amplitude peak first, then round
+    speeds about a tenth of the range apart, then the ends; none whose amplitude is
+    under a tenth of the peak (they crowd the centre)."""
+    finite = np.isfinite(amp)
+    peak = int(np.nanargmax(amp))
+    step = 10 ** np.floor(np.log10(max((w[-1] - w[0]) / 10, 1e-9)))
+    step *= next(m for m in (1, 2, 5, 10) if (w[-1] - w[0]) / (m * step) <= 10)
+    rounds = [int(np.argmin(np.abs(w - v))) for v in np.arange(np.ceil(w[0] / step) * step, w[-1] + 1e-9, step)]
+    out = []
+    for i in [peak] + rounds + [0, len(w) - 1]:
+        if finite[i] and amp[i] >= 0.1 * amp[peak] and i not in out:
+            out.append(i)
+    return out
 
 
 def plot_order_map(ds: xr.Dataset, rotor: str = "lp", path=None, *, direction: str | None = "up", log: bool = True,
@@ -131,12 +157,11 @@ def plot_order_map(ds: xr.Dataset, rotor: str = "lp", path=None, *, direction: s
     ax = fig.add_subplot()
     styles = {"up": "-", "down": "--"}
     overall = {"lp": "amplitude_lp", "hp": "amplitude_hp", "force": "dynamic_load"}[rotor]
-    colours = [f"C{i}" for i in range(10)]
     for d in _directions(ds, direction):
         w = ds.speed.values
         for i, order in enumerate(ds.order.values):
             amp, unit = _amplitude(ds, rotor, str(order), d)
-            ax.plot(w, amp, ls=styles[d], color=colours[i % 10], label=f"{order}" + (f" (run-{d})" if direction is None else ""))
+            ax.plot(w, amp, ls=styles[d], color=colour(i), label=f"{order}" + (f" (run-{d})" if direction is None else ""))
         if overall in ds:
             factor = display_unit(ds[overall].attrs.get("units"))[1]
             ax.plot(w, ds[overall].sel(direction=d).values * factor, ls=styles[d], color="0.5", lw=2.5, alpha=0.5,
@@ -146,7 +171,7 @@ def plot_order_map(ds: xr.Dataset, rotor: str = "lp", path=None, *, direction: s
     ax.set_xlabel("LP speed omega_1 [rad/s]")
     ax.set_ylabel(f"order amplitude [{unit}]")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, ncol=2)
+    fig.legend(loc="outside right upper", fontsize=7)
     where = {"up": "run-up", "down": "run-down", None: "run-up and run-down"}[direction]
     ax.set_title(title or f"Order map: {_ROTORS[rotor]}, {where}", fontsize="small")
     return _save(fig, path)

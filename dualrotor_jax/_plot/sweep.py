@@ -1,5 +1,12 @@
-"""Figures of sweeps and studies: run-up solid, run-down dotted, one colour per grid
-value, axis labels in display units (µm, °C) taken from the data's attrs.
+"""Figures of sweeps and studies, as an engineer puts them in a report.
+
+One curve per direction and grid point against LP speed: with one grid point the
+run-up is blue and solid, the run-down vermillion and dashed; with several, each grid
+point has a colour of a colour-blind-safe palette (:mod:`.style`) and the direction is
+the line style, the two legends outside the axes. Each resonance region's bi-stable
+interval is shaded and named and each jump speed marked (:mod:`.jump_marks`). Titles
+and axis labels are the variables' names in words with display units (µm, °C) taken
+from the data's attrs.
 
 Figures are :class:`matplotlib.figure.Figure` objects built without ``pyplot``, so
 nothing here changes the caller's backend: in Jupyter (``%matplotlib inline``) a
@@ -18,8 +25,11 @@ import numpy as np
 import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from .._results.display import DEFAULT_PLOT_VARIABLES, display_unit, resolve_variable
+from .jump_marks import JUMP_HANDLES, mark_jumps
+from .style import DIRECTION, DIRECTION_LINE, colour, marker
 
 __all__ = ["sweep_figure", "plot_sweep", "plot_result", "figure_path", "figure_stem", "recorded_plot_variables"]
 
@@ -54,21 +64,27 @@ def _combos(ds: xr.Dataset, da: xr.DataArray):
     return out
 
 
-def _colours(n: int):
-    from matplotlib import colormaps
-
-    return colormaps["viridis"](np.linspace(0, 0.9, n)) if n > 1 else ["tab:red"]
-
-
-def _curves(ax, ds, da, scale) -> int:
+def _curves(ax, ds, da, scale) -> tuple[list, list]:
+    """The curves of ``da``; returns the legend entries ``[(handle, label)]`` of the
+    grid points and the directions, and the ``[(selection, colour)]`` drawn."""
     combos = _combos(ds, da)
-    for (label, sel), colour in zip(combos, _colours(len(combos))):
+    drawn, handles = [], []
+    if len(combos) == 1:
+        (_, sel), = combos
+        for direction, style in DIRECTION.items():
+            (line,) = ax.plot(ds.speed, da.isel(sel).sel(direction=direction) * scale, **style)
+            handles.append((line, style["label"]))
+        return handles, [(sel, DIRECTION["up"]["color"])]
+    for i, (label, sel) in enumerate(combos):
         line = da.isel(sel)
-        ax.plot(ds.speed, line.sel(direction="up") * scale, "-", color=colour, lw=1.5,
-                label=(label + " (up)") if label else "run-up")
-        ax.plot(ds.speed, line.sel(direction="down") * scale, ":", color=colour, lw=1.8,
-                label=(label + " (down)") if label else "run-down")
-    return len(combos)
+        style = dict(color=colour(i), marker=marker(i), ms=3.5, lw=1.5)
+        ax.plot(ds.speed, line.sel(direction="up") * scale, ls=DIRECTION_LINE["up"], **style)
+        ax.plot(ds.speed, line.sel(direction="down") * scale, ls=DIRECTION_LINE["down"], **style)
+        handles.append((Line2D([], [], **style), label))
+        drawn.append((sel, colour(i)))
+    for direction, ls in DIRECTION_LINE.items():
+        handles.append((Line2D([], [], color="0.2", ls=ls, lw=1.5), DIRECTION[direction]["label"]))
+    return handles, drawn
 
 
 def _bit_rows(ax, ds, da) -> int:
@@ -80,41 +96,55 @@ def _bit_rows(ax, ds, da) -> int:
     offsets = np.linspace(-0.25, 0.25, 2 * len(combos)) if len(combos) > 1 else np.array([-0.1, 0.1])
     speed = ds.speed.values
     k = 0
-    for (label, sel), colour in zip(combos, _colours(len(combos))):
-        for direction, marker in (("up", "o"), ("down", "s")):
+    for i, (label, sel) in enumerate(combos):
+        hue = colour(i)
+        for direction, shape in (("up", "o"), ("down", "s")):
             v = da.isel(sel).sel(direction=direction).values.astype(np.int64)
             rows = [(0, v == 0)] + [(j + 1, (v & m) != 0) for j, m in enumerate(masks)]
             ys = np.concatenate([np.full(int(hit.sum()), row + offsets[k]) for row, hit in rows])
             xs = np.concatenate([speed[hit] for _, hit in rows])
-            face = colour if direction == "up" else "none"
+            face = hue if direction == "up" else "none"
             text = (f"{label} ({direction})" if label else f"run-{direction}")
-            ax.scatter(xs, ys, marker=marker, s=16, facecolors=face, edgecolors=colour, label=text)
+            ax.scatter(xs, ys, marker=shape, s=16, facecolors=face, edgecolors=hue, label=text)
             k += 1
     ax.set_yticks(range(len(masks) + 1), ["ok"] + words)
     ax.set_ylim(-0.6, len(masks) + 0.6)
     return len(combos)
 
 
+def _title(ds: xr.Dataset, da: xr.DataArray, var: str) -> str:
+    """``"Bearing dynamic load F_b (Eq. 3)"`` and the study's name where recorded."""
+    words = str(da.attrs.get("long_name", var))
+    name = _study(ds).get("name")
+    return f"{words[:1].upper()}{words[1:]}" + (f" (study {name})" if name else "")
+
+
 def sweep_figure(ds: xr.Dataset, var: str, *, title: str | None = None) -> Figure:
     """One figure of ``var`` (a variable name or a paper symbol such as ``F_b``)
-    against LP speed: run-up solid, run-down dotted, one colour per combination of
-    the other dims; a bit field as one row of markers per bit."""
+    against LP speed: run-up solid, run-down dashed (with one grid point also blue and
+    vermillion), one colour per combination of the other dims, legends outside the
+    axes; each bi-stable interval shaded and named, each jump speed marked; a bit
+    field as one row of markers per bit. ``title`` defaults to the variable's name in
+    words and the study's name."""
     var = resolve_variable(var, _plottable(ds))
     da = ds[var]
-    fig = Figure(figsize=(8, 4.8), layout="constrained")
+    fig = Figure(figsize=(8.5, 4.8), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     if "flag_masks" in da.attrs:
-        n = _bit_rows(ax, ds, da)
+        _bit_rows(ax, ds, da)
         ax.set_ylabel(da.attrs.get("long_name", var))
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=7)
     else:
         ylabel, scale = _label(da, var)
-        n = _curves(ax, ds, da, scale)
+        handles, drawn = _curves(ax, ds, da, scale)
+        if mark_jumps(ax, ds, var, drawn, scale):
+            handles += [(h, h.get_label()) for h in JUMP_HANDLES]
         ax.set_ylabel(ylabel)
+        fig.legend(*zip(*handles), loc="outside right upper", fontsize=7)
     ax.set_xlabel(_label(ds["speed"], "speed")[0])
     ax.grid(alpha=0.3)
-    ax.set_title(title or ds.attrs.get("title", ""))
-    ax.legend(fontsize=7, ncol=2 if n > 2 else 1)
+    ax.set_title(title or _title(ds, da, var), fontsize="medium")
     return fig
 
 
@@ -165,7 +195,7 @@ def plot_result(result, variables=None, outdir=".", *, stem: str | None = None) 
     for name, ds in items:
         for var in variables:
             var = resolve_variable(var, _plottable(ds))
-            title = f"{stem} {name}: {var}".strip() if name else f"{stem} {var}".strip()
+            title = _title(ds, ds[var], var) + (f", {name} varied" if name else "")
             jobs.append((ds, var, figure_path(outdir, stem, name, var), title))
     outdir.mkdir(parents=True, exist_ok=True)
     return [plot_sweep(ds, var, path, title=title) for ds, var, path, title in jobs]

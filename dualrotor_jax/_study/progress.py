@@ -119,7 +119,7 @@ class StudyProgress(engine_progress.Reporter):
     def compile_finished(self, seconds: float) -> None:
         if self._compile_bar is not None:
             self._compile_bar.set_description_str(f"compile: done in {seconds:.1f} s", refresh=False)
-            self._compile_bar.update(1)
+            self._compile_bar.n = 1  # no refresh here: close() prints the final line, once
             self._compile_bar.close()
             self._compile_bar = None
         self._integration_bar()  # the integration's clock starts now
