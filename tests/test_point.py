@@ -19,7 +19,10 @@ import xarray as xr
 import dualrotor_jax as dj
 from dualrotor_jax._analysis.operating_point import analyze_point, classify_response, commensurate_ratio, line_label
 from dualrotor_jax._cli.point import add_parser
-from dualrotor_jax._plot.operating_point import plot_branches, plot_response, save_point_figures
+from dualrotor_jax._plot.operating_point import (
+    plot_bearing_forces, plot_branches, plot_orbits, plot_response, save_point_figures,
+)
+from dualrotor_jax._plot.text_check import text_problems
 
 #: Few speeds: enough for the speed steps' transients to have decayed at the last.
 LINEAR_SPEEDS = np.array([655.0, 665.0, 675.0])
@@ -100,7 +103,7 @@ def test_linear_spectrum_one_line_per_rotor_with_analytic_amplitude(linear_point
     for name, label in own.items():
         line = _line(ds, label)
         assert float(line["line_frequency"]) == pytest.approx(
-            675.0 * (1.2 if label == "f_H" else 1.0) / (2 * np.pi), rel=1e-12
+            675.0 * (1.2 if label == "f_H" else 1.0), rel=1e-12  # rad/s: the rotors' own speeds
         )
         assert float(line[f"line_amplitude_{name}"]) == pytest.approx(ref[name], rel=1e-4)
         # no other line in this rotor's spectrum
@@ -245,13 +248,26 @@ def test_branch_figures(bistable, tmp_path):
     assert len(fig.axes) == 10
 
 
+def test_point_figures_are_legible(bistable, linear_point):
+    """No text over another and none cut off, in every figure of an operating point
+    (dualrotor_jax._plot.text_check); unidentified spectral peaks are marked and
+    explained in a legend, not labelled "?"."""
+    _, pt = bistable
+    figures = [plot_branches(pt), plot_response(linear_point), plot_response(linear_point, rotor="hp")]
+    for b in ("up", "down"):
+        figures += [plot_response(pt, branch=b), plot_orbits(pt, branch=b), plot_bearing_forces(pt, branch=b)]
+    for fig in figures:
+        assert text_problems(fig) == [], fig.axes[0].get_title()
+        assert not any(t.get_text() == "?" for ax in fig.axes for t in ax.texts)
+
+
 # -- dataset, figures, command line, validation -------------------------------------
 def test_dataset_labels_and_roundtrip(linear_point, tmp_path):
     ds = linear_point
     for name in list(ds.data_vars) + [c for c in ds.coords if c not in ("dof", "line", "branch", "line_label")]:
         assert "long_name" in ds[name].attrs, name
         assert "units" in ds[name].attrs, name
-    assert ds["time"].attrs["units"] == "s" and ds["frequency"].attrs["units"] == "Hz"
+    assert ds["time"].attrs["units"] == "s" and ds["frequency"].attrs["units"] == "rad/s"
     assert ds["x1"].attrs["units"] == "m" and ds["Fx"].attrs["units"] == "N"
     for key in ("parameters", "solver", "calibration_note", "dualrotor_jax_version"):
         assert key in ds.attrs

@@ -10,7 +10,9 @@ window; axes label themselves from the variables' ``long_name`` and ``units``.
 
 from __future__ import annotations
 
+import json
 import os
+import textwrap
 
 import numpy as np
 import xarray as xr
@@ -66,7 +68,7 @@ def _time_history(ax, ds, name, revolutions, color="C0"):
     ax.plot(d["time"].values, v.values * scale, lw=0.7, color=color)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"{name} ({unit})")
-    ax.set_title(v.attrs["long_name"], fontsize="small")
+    ax.set_title(textwrap.fill(v.attrs["long_name"], 48), fontsize="small")
 
 
 def _orbit(ax, ds, rotor, revolutions):
@@ -125,7 +127,7 @@ def _spectrum(ax, ds, name, n_labels=8):
     spec = ds[f"spectrum_{name}"]
     lines = ds["line_frequency"].values
     finite = np.isfinite(lines)
-    f_H = float(ds.attrs["f_H_Hz"])
+    f_L, f_H = float(ds["speed"]), float(ds.attrs["hp_speed_rad_s"])  # the lines f_L, f_H (rad/s)
     shown = lines[finite & (lines < 8 * f_H)]
     f_top = max(3.2 * f_H, 1.1 * np.max(shown, initial=0.0))
     f = ds["frequency"].values
@@ -140,11 +142,17 @@ def _spectrum(ax, ds, name, n_labels=8):
     top = max(np.nanmax(values, initial=0.0), np.nanmax(amps[order], initial=0.0))
     if top > 0:
         ax.set_ylim(top * 1e-5, top * 40)  # headroom for the labels
-    ax.set_xlabel("frequency (Hz)")
+    ax.set_xlabel("angular frequency (rad/s)")
     ax.set_ylabel(f"amplitude of {name} ({unit})")
-    ax.set_title(f"spectrum of {name} (f_L = {float(ds.attrs['f_L_Hz']):.2f} Hz, "
-                 f"f_H = {float(ds.attrs['f_H_Hz']):.2f} Hz)", fontsize="small")
-    return [(ax, float(lines[k]), float(amps[k]), str(labels[k])) for k in order]
+    ax.set_title(f"spectrum of {name} (f_L = {f_L:.1f}, f_H = {f_H:.1f} rad/s)", fontsize="small")
+    named = [k for k in order if str(labels[k]) != "?"]
+    others = [k for k in order if str(labels[k]) == "?"]
+    if others:  # peaks at no combination p f_L + q f_H of the searched orders
+        order_max = json.loads(ds.attrs.get("line_identification", "{}")).get("max_order", 6)
+        ax.plot(lines[others], amps[others], ls="none", marker="x", ms=5, color="0.35",
+                label=f"peak at no p f_L + q f_H (|p| + |q| <= {order_max})")
+        ax.legend(fontsize="x-small", loc="upper right")
+    return [(ax, float(lines[k]), float(amps[k]), str(labels[k])) for k in named]
 
 
 def plot_response(ds: xr.Dataset, *, branch: str | None = None, rotor: str = "lp",
