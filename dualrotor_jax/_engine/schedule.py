@@ -11,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from .._params.errors import InputError
+from .._params.bounds import check_speed_bounds
 from .._params.groups import Params
+from .._params.limits import MAX_SPEEDS
 from .._params.units import ANGULAR_SPEED_HELP, angular_speed
 from .._physics.trig import MAX_ARGUMENT
 from .config import SweepConfig, member_schedule
@@ -19,9 +21,6 @@ from .config import SweepConfig, member_schedule
 __all__ = ["MAX_SPEEDS", "check_speeds", "check_physics", "make_schedule", "take_schedule", "WINDOWS"]
 
 
-#: Most LP speeds one sweep or study may have (a sanity bound: each speed is a settle
-#: and a record window, about 2 x 10^4 steps at the defaults).
-MAX_SPEEDS = 100_000
 
 
 def _speed_array(speeds) -> np.ndarray:
@@ -42,24 +41,28 @@ def _speed_array(speeds) -> np.ndarray:
     return a.astype(np.float64)
 
 
-def check_speeds(speeds) -> np.ndarray:
+def check_speeds(speeds, *, allow_out_of_bounds: bool = False) -> np.ndarray:
     """Validate an LP speed grid (rad/s): 1-D, finite, positive, strictly increasing,
-    at most :data:`MAX_SPEEDS` long. Numbers are rad/s; strings carry their unit."""
+    at most :data:`MAX_SPEEDS` long and, unless ``allow_out_of_bounds``, within the
+    physical bounds :data:`~dualrotor_jax._params.bounds.SPEED_BOUND`. Numbers are
+    rad/s; strings carry their unit."""
     a = _speed_array(speeds)
     if a.ndim != 1 or a.size == 0:
         raise InputError(f"speeds: expected a non-empty 1-D array of LP speeds (rad/s), got shape {a.shape}.")
     if a.size > MAX_SPEEDS:
         raise InputError(f"speeds: {a.size} speeds, more than the {MAX_SPEEDS} a study may have; split the range.")
     if not np.all(np.isfinite(a)):
-        raise InputError("speeds: every LP speed must be finite (rad/s).")
+        raise InputError(f"speeds: every LP speed must be finite (rad/s); got {float(a[~np.isfinite(a)][0])}.")
     if np.any(a <= 0):
-        raise InputError(f"speeds: LP speeds must be > 0 rad/s; got {a[a <= 0][0]!r}.")
+        raise InputError(f"speeds: LP speeds must be > 0 rad/s; got {float(a[a <= 0][0]):g}.")
     if np.any(np.diff(a) <= 0):
         i = int(np.argmax(np.diff(a) <= 0))
         raise InputError(
             f"speeds: must be strictly increasing (the run-up order); speeds[{i}] = "
-            f"{a[i]!r} is followed by {a[i + 1]!r}."
+            f"{float(a[i]):.15g} is followed by {float(a[i + 1]):.15g}."
         )
+    if not allow_out_of_bounds:
+        check_speed_bounds(a)
     return a
 
 

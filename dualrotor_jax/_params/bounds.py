@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["Bound", "BOUNDS", "OutOfBoundsError", "check_bounds", "bound_text"]
+__all__ = ["Bound", "BOUNDS", "SPEED_BOUND", "OutOfBoundsError", "check_bounds", "check_speed_bounds", "bound_text"]
 
 
 @dataclass(frozen=True)
@@ -77,12 +77,20 @@ BOUNDS: dict[str, Bound] = {
 }
 
 
+#: Bounds of an LP shaft speed omega_1 (rad/s), as of every parameter: the speeds of a
+#: sweep, a study, an operating point and a refinement.
+SPEED_BOUND = Bound(1.0, 1e4, "LP shaft speeds of about 10 rpm to 95 000 rpm; the paper: 400-1400 rad/s")
+
+_OPT_OUT = ("allow_out_of_bounds=True (in a study file [study] allow_out_of_bounds = true) admits it "
+            "and is recorded with the result.")
+
+
 class OutOfBoundsError(InputError):
     """A parameter outside its physical bounds (without the opt-out)."""
 
 
 def _suffix(unit: str) -> str:
-    return "" if unit in ("-", "") else f" {unit}"
+    return "" if unit in ("-", "", "1") else f" {unit}"
 
 
 def bound_text(name: str, unit: str) -> str:
@@ -102,6 +110,18 @@ def check_bounds(group_name: str, name: str, value, unit: str, description: str)
         shown = float(a[bad].ravel()[0] if a.ndim else a)
         raise OutOfBoundsError(
             f"{group_name}.{name} ({description}) = {shown:.15g}{_suffix(unit)}: outside the physical "
-            f"bounds {bound_text(name, unit)}; allow_out_of_bounds=True (in a study file "
-            "[study] allow_out_of_bounds = true) admits it and is recorded with the result."
+            f"bounds {bound_text(name, unit)}; {_OPT_OUT}"
+        )
+
+
+def check_speed_bounds(speeds, what: str = "speeds") -> None:
+    """Refuse LP speeds (rad/s) outside :data:`SPEED_BOUND`, naming the first one,
+    the bound and the opt-out."""
+    b = SPEED_BOUND
+    a = np.asarray(speeds, dtype=np.float64)
+    bad = ~((a >= b.low) & (a <= b.high))
+    if np.any(bad):
+        raise OutOfBoundsError(
+            f"{what}: LP speed {float(a[bad].ravel()[0]):.15g} rad/s is outside the physical bounds "
+            f"{b.low:g} to {b.high:g} rad/s ({b.why}); {_OPT_OUT}"
         )

@@ -236,6 +236,7 @@ class Params(eqx.Module):
         """
         per_group: dict[str, dict[str, Any]] = {g: {} for g in _GROUPS}
         allow_out = self.allow_out_of_bounds
+        given: dict[str, str] = {}
         for key, value in overrides.items():
             if key in OPTIONS:
                 if not isinstance(value, (bool, np.bool_)):  # "false" is a string, not False
@@ -246,6 +247,9 @@ class Params(eqx.Module):
                     allow_out = bool(value)
                 continue
             meta = resolve_name(key)
+            if meta.name in given:  # delta0 and delta_0 (or δ0): which one would be meant?
+                raise InputError(f"{given[meta.name]!r} and {key!r} both name the parameter {meta.name!r}; give it once.")
+            given[meta.name] = key
             per_group[meta.group][meta.name] = _coerce(value, meta)
         new = {}
         for gname, changes in per_group.items():

@@ -19,7 +19,7 @@ from .._params.groups import resolve_name
 from .._params.spec import ParamMeta
 from .._params.units import to_unit
 
-__all__ = ["MODES", "StudyAxis", "build_axes", "axis_points"]
+__all__ = ["MODES", "StudyAxis", "build_axes", "axis_points", "check_zip_points"]
 
 #: How a study combines its axes: outer product, paired lists, or one at a time.
 MODES = ("product", "zip", "one-at-a-time")
@@ -43,9 +43,14 @@ class StudyAxis:
         return self.meta.group == _THERMAL_GROUP
 
 
-def build_axes(grid: Mapping[str, Sequence]) -> list[StudyAxis]:
+def build_axes(grid: Mapping[str, Sequence], mode: str = "product") -> list[StudyAxis]:
     """Validate a grid ``{name: values}`` (names by field or paper symbol, values SI
-    numbers or unit strings) into :class:`StudyAxis` objects, in order."""
+    numbers or unit strings) into :class:`StudyAxis` objects, in order.
+
+    An axis of a product or one-at-a-time study lists distinct values (a repeated
+    value would label two grid points alike). In a zip study a value may repeat
+    along one axis (``delta0 = [5, 5]`` with ``e1 = [3, 4]`` are two points); only a
+    repeated whole point is refused (:func:`check_zip_points`, on the whole grid)."""
     if not isinstance(grid, Mapping):
         raise TypeError(f"grid: expected a mapping of parameter names to value lists, got {type(grid).__name__}.")
     axes: list[StudyAxis] = []
@@ -68,9 +73,9 @@ def build_axes(grid: Mapping[str, Sequence]) -> list[StudyAxis]:
             raise InputError(f"grid.{key}: expected a flat list of values.")
         if not np.all(np.isfinite(arr)):
             raise InputError(f"grid.{key}: every value must be finite, got {values!r}.")
-        if len(np.unique(arr)) != len(arr):
+        if mode != "zip" and len(np.unique(arr)) != len(arr):
             dup = [v for v in arr if np.sum(arr == v) > 1][0]
-            raise InputError(f"grid.{key}: duplicate value {dup!r} ({meta.unit}).")
+            raise InputError(f"grid.{key}: duplicate value {float(dup):g}{'' if meta.unit == '1' else ' ' + meta.unit}; list each value once.")
         if meta.name == "Nb":
             if not np.all(arr == np.round(arr)):
                 raise InputError(f"grid.{key}: roller numbers must be integers, got {values!r}.")
@@ -79,6 +84,19 @@ def build_axes(grid: Mapping[str, Sequence]) -> list[StudyAxis]:
             vals = tuple(float(v) for v in arr)
         axes.append(StudyAxis(meta=meta, values=vals))
     return axes
+
+
+def check_zip_points(axes: Sequence[StudyAxis]) -> None:
+    """Refuse a zip grid that lists one point twice (lists of unequal lengths are
+    refused with the mode)."""
+    if len({len(a.values) for a in axes}) != 1:
+        return
+    seen: dict[tuple, int] = {}
+    for i, point in enumerate(zip(*[a.values for a in axes])):
+        if point in seen:
+            shown = ", ".join(f"{a.name} = {v:g}" for a, v in zip(axes, point))
+            raise InputError(f"grid: zip points {seen[point]} and {i} are the same point ({shown}); list each point once.")
+        seen[point] = i
 
 
 def axis_points(axes: Sequence[StudyAxis]) -> list[dict]:

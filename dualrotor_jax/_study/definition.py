@@ -29,7 +29,7 @@ from .._results.dataset import ORDER_VARIABLES, VARIABLES
 from .._results.display import RESULT_SYMBOLS
 from .._thermal.response import THERMAL_VARIABLES, check_thermal_method
 from .._version import __version__
-from .axes import MODES, StudyAxis, axis_points, build_axes
+from .axes import MODES, StudyAxis, axis_points, build_axes, check_zip_points
 from .size import check_size
 
 __all__ = ["StudyDefinition", "define_study", "GridPointError"]
@@ -243,6 +243,7 @@ def _check_mode(mode: str, axes: Sequence[StudyAxis]) -> None:
         lengths = {a.name: len(a.values) for a in axes}
         if len(set(lengths.values())) > 1:
             raise InputError(f"grid: zip mode needs lists of equal length, got {lengths}.")
+        check_zip_points(axes)
     if mode == "one-at-a-time" and not axes:
         raise InputError("grid: one-at-a-time mode needs at least one parameter.")
 
@@ -285,9 +286,9 @@ def define_study(
             raise InputError(f"{label}: expected a string, got {text!r}.")
     plot_vars = check_plot_vars(plot_vars)
     jump_resolution = check_jump_resolution(jump_resolution)
-    speeds = check_speeds(speeds)
     base, recorded = _check_base(params, {} if overrides is None else overrides, allow_out_of_bounds)
-    axes = tuple(build_axes(grid))
+    speeds = check_speeds(speeds, allow_out_of_bounds=base.allow_out_of_bounds)
+    axes = tuple(build_axes(grid, mode))
     _check_mode(mode, axes)
     check_size(mode, axes, speeds.size)  # from the axis lengths: nothing built yet
     _check_points(base, axes)

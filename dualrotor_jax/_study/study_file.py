@@ -38,9 +38,10 @@ import tomllib
 import numpy as np
 
 from .._engine.config import SweepConfig
-from .._engine.schedule import MAX_SPEEDS, check_speeds
+from .._engine.schedule import check_speeds
 from .._params.errors import InputError
-from .._params.groups import OPTIONS, default_params
+from .._params.groups import OPTIONS, default_params, resolve_name
+from .._params.limits import check_refinement, speed_range
 from .._params.spec import default_speeds
 from .._params.units import angular_speed, to_unit
 from .._thermal.response import check_thermal_method
@@ -92,28 +93,21 @@ def _speed_range(path, sec: dict) -> np.ndarray:
     start, stop, step = (
         _within(path, f"[speeds] {k}", lambda k=k: angular_speed(sec[k], name=f"speeds.{k}")) for k in ("start", "stop", "step")
     )
-    for k, v in (("start", start), ("stop", stop), ("step", step)):
-        if not np.isfinite(v):
-            raise _err(path, f"[speeds] {k}", f"expected a finite speed, got {sec[k]!r}.")
-    if step <= 0:
-        raise _err(path, "[speeds] step", f"must be > 0, got {sec['step']!r}.")
-    if stop < start:
-        raise _err(path, "[speeds]", f"stop ({sec['stop']!r}) is below start ({sec['start']!r}).")
-    count = np.floor((stop - start) / step + 1e-9) + 1
-    if not count <= MAX_SPEEDS:
-        raise _err(path, "[speeds]", f"start, stop and step give {count:.3g} speeds, more than the {MAX_SPEEDS} a study may have.")
-    return start + step * np.arange(int(count))
+    return _within(path, "[speeds]", speed_range, start, stop, step, "start, stop, step")
 
 
-def _parse_speeds(path, sec: dict) -> np.ndarray:
+def _parse_speeds(path, sec: dict, allow_out_of_bounds: bool) -> np.ndarray:
+    def checked(speeds):
+        return check_speeds(speeds, allow_out_of_bounds=allow_out_of_bounds)
+
     if "values" in sec:
         if set(sec) - {"values"}:
             raise _err(path, "[speeds]", "give either 'values' or 'start'/'stop'/'step', not both.")
         vals = sec["values"]
         if not isinstance(vals, list) or not vals:
             raise _err(path, "[speeds] values", f"expected a non-empty list of speeds, got {vals!r}.")
-        return _within(path, "[speeds] values", check_speeds, vals)
-    return _within(path, "[speeds]", check_speeds, _speed_range(path, sec))
+        return _within(path, "[speeds] values", checked, vals)
+    return _within(path, "[speeds]", checked, _speed_range(path, sec))
 
 
 def _parse_solver(path, sec: dict) -> dict:
@@ -177,6 +171,9 @@ def _parse_options(path, study: dict) -> dict:
 def _parse_params(path, sec: dict, allow_out_of_bounds: bool) -> dict:
     """The [params] overrides, each key checked alone (so that the error names it),
     then all together (rules that tie parameters, e.g. r_o > r_i)."""
+    for key, value in sec.items():  # a count in TOML is an integer: 24, not 24.0
+        if key not in OPTIONS and isinstance(value, float) and _within(path, f"[params] {key}", resolve_name, key).rule.startswith("count"):
+            raise _err(path, f"[params] {key}", f"expected a whole number (a count), got {value!r}; write {value:.0f}.")
     options = {k: v for k, v in sec.items() if k in OPTIONS}
     for key, value in options.items():
         if not isinstance(value, bool):  # "false" is a string, not false
@@ -191,26 +188,47 @@ def _parse_params(path, sec: dict, allow_out_of_bounds: bool) -> dict:
     return dict(sec)
 
 
-def _parse_grid(path, grid: dict) -> dict:
+def _parse_grid(path, grid: dict, mode: str) -> dict:
     for key, values in grid.items():
-        _within(path, f"[grid] {key}", build_axes, {key: values})
+        _within(path, f"[grid] {key}", build_axes, {key: values}, mode)
+        counts = isinstance(values, list) and _within(path, f"[grid] {key}", resolve_name, key).rule.startswith("count")
+        if counts and any(isinstance(v, float) for v in values):
+            raise _err(path, f"[grid] {key}", f"expected whole numbers (counts), got {values!r}.")
     return grid
+
+
+def _check_given_once(path, grid: dict, params: dict) -> None:
+    """A parameter is varied in [grid] or fixed in [params], not both."""
+    varied = {resolve_name(k).name: k for k in grid}
+    for key in params:
+        if key in OPTIONS:
+            continue
+        name = _within(path, f"[params] {key}", resolve_name, key).name
+        if name in varied:
+            raise _err(path, f"[params] {key}", f"the parameter {name!r} is also varied in [grid] ({varied[name]!r}); "
+                       "give it in one of the two.")
 
 
 def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
     """Validate a parsed TOML mapping into a :class:`StudyDefinition`; every problem
     is one :class:`StudyFileError` naming the file, the section and the key."""
+    if not raw:
+        raise StudyFileError(f"{path}: an empty study file (no section): nothing to run; give at least [study] "
+                             "name and a [grid] or [params] (`dualrotor run` without a file runs the default study).")
     _check_sections(path, raw)
     options = _parse_options(path, raw.get("study", {}))
-    grid = _parse_grid(path, raw.get("grid", {}))
+    grid = _parse_grid(path, raw.get("grid", {}), options["mode"])
+    _check_given_once(path, grid, raw.get("params", {}))
     overrides = _parse_params(path, raw.get("params", {}), options["allow_out_of_bounds"])
-    speeds = _parse_speeds(path, raw["speeds"]) if "speeds" in raw else default_speeds()
+    speeds = _parse_speeds(path, raw["speeds"], options["allow_out_of_bounds"]) if "speeds" in raw else default_speeds()
     config = SweepConfig(**_parse_solver(path, raw.get("solver", {})))
     plot_vars = raw.get("plot", {}).get("vars", [])
     if not isinstance(plot_vars, list):
         raise _err(path, "[plot] vars", f"expected a list of variable names, got {plot_vars!r}.")
     _within(path, "[plot] vars", check_plot_vars, plot_vars)
     resolution = _within(path, "[jumps] resolution", check_jump_resolution, raw.get("jumps", {}).get("resolution"))
+    if resolution is not None:
+        _within(path, "[jumps] resolution", check_refinement, resolution, speeds, "resolution")
     try:  # every grid value must also be a valid parameter value about this base
         return define_study(
             grid, speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars), source=str(path),

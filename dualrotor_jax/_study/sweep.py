@@ -70,8 +70,8 @@ def sweep(
     config = SweepConfig() if config is None else config
     if not isinstance(config, SweepConfig):
         raise TypeError(f"config: expected SweepConfig, got {type(config).__name__}.")
-    speeds = check_speeds(speeds)
     batch, batched = as_batch(params)
+    speeds = check_speeds(speeds, allow_out_of_bounds=batch.allow_out_of_bounds)
     check_physics(batch)
     schedule = make_schedule(batch, speeds, config)
     with StudyProgress(1, 2 * speeds.size, enabled=progress, desc="sweep", members=batch.batch_shape[0]) as bar:

@@ -28,14 +28,14 @@ DEFAULT_SPEEDS = default_speeds()
 _BRANCHES = ("up", "down", "both")
 
 
-def _operating_speed_index(speed: float, speeds) -> tuple[np.ndarray, int]:
+def _operating_speed_index(speed: float, speeds, allow_out_of_bounds: bool = False) -> tuple[np.ndarray, int]:
     """The continuation's speed grid and the index of the operating point's speed on
     it; the default grid gets ``speed`` inserted where it is not on it."""
     if speeds is None:
         speeds = DEFAULT_SPEEDS
         if not np.any(np.isclose(speeds, speed, rtol=1e-12, atol=1e-9)):
             speeds = np.sort(np.append(speeds, speed))
-    speeds = check_speeds(speeds)
+    speeds = check_speeds(speeds, allow_out_of_bounds=allow_out_of_bounds)
     hit = np.nonzero(np.isclose(speeds, speed, rtol=1e-12, atol=1e-9))[0]
     if hit.size == 0:
         near = speeds[np.argsort(np.abs(speeds - speed))[:2]]
@@ -167,7 +167,7 @@ def analyze_point(
     """
     counts = {"save_every": save_every, "max_order": max_order, "max_lines": max_lines}
     config = _check_arguments(params, branch, config, duration, revolutions, counts)
-    speeds, i = _operating_speed_index(float(speed), speeds)
+    speeds, i = _operating_speed_index(float(speed), speeds, params.allow_out_of_bounds)
     speed = float(speeds[i])
     schedule = _continuation_schedule(params, speeds, config)
     # planned before anything is compiled, so that a bad window fails at once

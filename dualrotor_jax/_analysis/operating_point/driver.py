@@ -34,9 +34,14 @@ from ..._engine.config import SweepConfig
 from ..._engine.continuation import run_branch, settle_window, solve_window, start_state, state_field
 from ..._engine.status import Status
 from ..._params.groups import Params
+from ..._params.limits import check_memory
 from ..._physics.rotor import rotor_rhs, speed_case
 from .signals import STATE_SIGNALS
 from .spectrum import commensurate_ratio
+
+#: Memory one saved state of the window takes through the analysis (the states,
+#: forces, signals and their spectra, with the copies the FFT makes), bytes.
+BYTES_PER_SAMPLE = 1024
 
 __all__ = ["RecordedWindow", "Recording", "plan_recorded_window", "branch_carries", "record_window"]
 
@@ -132,6 +137,9 @@ def plan_recorded_window(speed: float, lam: float, speed_schedule, config: Sweep
     dt = T_L / n_rev
     T_H = 2 * np.pi / abs(lam * speed)
     n_hp = int(math.floor(revs * T_L / T_H + 1e-9))
+    check_memory((revs * n_rev / save_every + n_hp) * BYTES_PER_SAMPLE,
+                 f"a recorded window of {revs} LP revolutions ({revs * n_rev // save_every} saved states)",
+                 "record fewer revolutions (--revolutions, --duration) or save fewer states (save_every)")
     return RecordedWindow(
         speed=speed, lam=lam, ratio=ratio, revolutions=revs, steps_per_revolution=n_rev, dt=dt,
         save_every=save_every, record_revolutions=R, n_settle=float(n_settle), dt_settle=float(dt_settle),
