@@ -12,6 +12,9 @@ just after the final rename. The kill is ``os.kill(os.getpid(), SIGKILL)``: no
 ``--fake-engine`` replaces the chunk integration by a cheap deterministic function of
 the members' parameters, so that the file handling can be killed many times without
 compiling the engine; the thermal network still runs on its outputs.
+``--stuck-engine`` replaces it by one that hands its work to a worker thread that
+never finishes (as a long compiled call keeps a thread busy) and prints
+``integrating`` on stderr: what Ctrl-C must stop.
 """
 
 from __future__ import annotations
@@ -47,6 +50,17 @@ def fake_chunk(batch, schedule, config, n_max, threads=None, chunks=1):
     return out
 
 
+def stuck_chunk(*args, **kw):
+    """A chunk whose worker thread works for ten minutes (the caller waits on it)."""
+    import concurrent.futures
+    import time
+
+    pool = concurrent.futures.ThreadPoolExecutor(1)
+    future = pool.submit(time.sleep, 600)
+    print("integrating", file=sys.stderr, flush=True)
+    return future.result()
+
+
 def _install(point: str) -> None:
     from dualrotor_jax._results import checkpoint, files
 
@@ -68,7 +82,7 @@ def _install(point: str) -> None:
                 _die()
             if where == "chunk-during":
                 record = checkpoint._record(index, arrays)
-                fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+                fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)  # half a record, as a kill leaves it
                 os.write(fd, record[: len(record) // 2])
                 os.fsync(fd)
                 _die()
@@ -77,13 +91,12 @@ def _install(point: str) -> None:
 
         checkpoint.Checkpoint.write = killing_write
     elif where == "save-written":
-        real = files._write
+        real = files.write_atomically
 
-        def killing_write(result, tmp):
-            real(result, tmp)
-            _die()
+        def killing_write(dest, data, check=None):
+            return real(dest, data, check=lambda tmp: _die())  # written and fsynced, not verified or renamed
 
-        files._write = killing_write
+        files.write_atomically = killing_write
     elif where.startswith("rename-"):
         real_replace = os.replace
 
@@ -104,12 +117,14 @@ def main(argv: list[str]) -> int:
     split = argv.index("--")
     options, args = argv[:split], argv[split + 1 :]
     point = options[0]
-    if "--fake-engine" in options:
-        from dualrotor_jax._study import executor
+    engine = {"--fake-engine": fake_chunk, "--stuck-engine": stuck_chunk}
+    for option in options:
+        if option in engine:
+            from dualrotor_jax._study import executor
 
-        executor.integrate_chunk = fake_chunk
+            executor.integrate_chunk = engine[option]
     _install(point)
-    from dualrotor_jax._cli.main import main as dualrotor
+    from dualrotor_jax._cli import main as dualrotor  # the command, as the entry point runs it
 
     return dualrotor(args)
 

@@ -21,7 +21,8 @@ from .._analysis.campbell import campbell, critical_speeds
 from .._params.groups import default_params
 from .._params.units import to_unit
 from .._plot.campbell import plot_campbell
-from .._results.files import check_output_path, save
+from .._results.files import save
+from .._results.output_file import check_new_output, claimed_output
 from .._study.study_file import read_study
 from .errors import report_error
 from .point import _parse_value, parse_speeds
@@ -52,6 +53,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--roller-passing", action="store_true", help="also the roller passing line Nb omega_c")
     p.add_argument("--plot", metavar="DIR", default=None, help="write the figure (PNG) into DIR")
     p.add_argument("-o", "--output", metavar="OUT.h5", default=None, help="write the dataset (HDF5/netCDF)")
+    p.add_argument("--force", action="store_true", help="replace an existing -o file (once the new one is complete)")
     p.set_defaults(func=run_campbell)
     return p
 
@@ -98,8 +100,7 @@ def critical_table(crit) -> str:
 def run_campbell(args) -> int:
     """Run the ``campbell`` subcommand from a parsed namespace; returns the exit status."""
     try:
-        if args.output:
-            check_output_path(args.output)
+        out = None if args.output is None else check_new_output(args.output, force=args.force, inputs=[args.study])
         params, speeds, bearing, name = _inputs(args)
         ds = campbell(params, speeds, bearing=bearing)
     except Exception as exc:  # a refusal in one line, a bug with its traceback (_cli.errors)
@@ -109,8 +110,9 @@ def run_campbell(args) -> int:
     if args.study:
         print(f"parameters: the [params] of {args.study} (its grid is not applied)")
     print(critical_table(crit))
-    if args.output:
-        print(f"wrote {save(ds, args.output)}")
+    if out is not None:
+        with claimed_output(out):
+            print(f"wrote {save(ds, out)}")
     if args.plot:
         path = pathlib.Path(args.plot) / f"{name}_campbell.png"
         plot_campbell(ds, path, roller_passing=args.roller_passing)

@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import pathlib
+import io
 
 import xarray as xr
 
-from .._results.files import check_output_path, load
+from .._params.errors import InputError
+from .._results.files import load, result_kind, write_atomically
+from .._results.output_file import check_new_output, claimed_output
 
 __all__ = ["add_parser", "result_frame", "run_export"]
 
@@ -30,7 +32,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--csv", metavar="OUT.csv", help="write a CSV table")
     where.add_argument("--parquet", metavar="OUT.parquet", help="write a Parquet table (needs pyarrow or fastparquet)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing table")
+    p.add_argument("--force", action="store_true", help="replace an existing table (once the new one is complete)")
     p.set_defaults(func=run_export)
     return p
 
@@ -86,17 +88,29 @@ def _parquet_engine() -> str:
     )
 
 
-def run_export(args) -> int:
-    """Run the ``export`` subcommand from a parsed namespace; returns the exit status."""
-    target = args.csv or args.parquet
-    engine = _parquet_engine() if args.parquet else None  # before any work
-    out = check_output_path(pathlib.Path(target))
-    if out.exists() and not args.force:
-        raise ValueError(f"{out} exists; pass --force to overwrite it.")
-    frame = result_frame(load(args.file))
+def _table_bytes(frame, engine: str | None) -> bytes:
+    """The table as the bytes of its file (built in memory, written atomically)."""
     if engine is None:
-        frame.to_csv(out, index=False)
-    else:
-        frame.to_parquet(out, index=False, engine=engine)
+        return frame.to_csv(index=False).encode()
+    buf = io.BytesIO()
+    frame.to_parquet(buf, index=False, engine=engine)
+    return buf.getvalue()
+
+
+def run_export(args) -> int:
+    """Run the ``export`` subcommand from a parsed namespace; returns the exit status.
+    The table follows ``run``'s rules: an existing file is refused without ``--force``,
+    the input is never overwritten, and the table replaces the old one only whole."""
+    target = args.csv if args.csv is not None else args.parquet
+    engine = _parquet_engine() if args.parquet is not None else None  # before any work
+    out = check_new_output(target, force=args.force, inputs=[args.file])
+    result = load(args.file)
+    kind = result_kind(result)
+    if kind not in ("sweep", "study", "campbell"):
+        raise InputError(f"{args.file}: an operating point holds signals over time, frequency and lines, not one "
+                         "table; open it with dualrotor_jax.load (xarray) instead.")
+    frame = result_frame(result)
+    with claimed_output(out):
+        write_atomically(out, _table_bytes(frame, engine))
     print(f"wrote {out} ({len(frame)} rows, {len(frame.columns)} columns)")
     return 0

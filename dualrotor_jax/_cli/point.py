@@ -19,10 +19,11 @@ import numpy as np
 from .._analysis.operating_point import analyze_point
 from .._params.errors import InputError
 from .._params.groups import default_params
-from .._engine.schedule import MAX_SPEEDS
+from .._params.limits import speed_range
 from .._params.units import angular_speed
 from .._plot.operating_point import save_point_figures
-from .._results.files import check_output_path, save
+from .._results.files import save
+from .._results.output_file import check_new_output, claimed_output
 from .errors import report_error
 
 __all__ = ["add_parser", "run_point", "point_summary", "parse_speeds"]
@@ -57,6 +58,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help='override a parameter, e.g. --param e2="4 um" --param lam=1.25 (repeatable)')
     p.add_argument("--plot", metavar="DIR", default=None, help="write the figures (PNG) into DIR")
     p.add_argument("-o", "--output", metavar="OUT.h5", default=None, help="write the dataset (HDF5/netCDF)")
+    p.add_argument("--force", action="store_true", help="replace an existing -o file (once the new one is complete)")
     p.add_argument("--lines", type=int, default=6, help="spectral lines listed in the summary (default 6)")
     p.set_defaults(func=run_point)
     return p
@@ -82,17 +84,14 @@ def _parse_params(items):
 
 
 def parse_speeds(text):
+    """``--speeds START:STOP:STEP`` (rad/s, or each with a unit), STOP included."""
     if text is None:
         return None
     parts = text.split(":")
     if len(parts) != 3:
         raise InputError(f"--speeds {text!r}: expected START:STOP:STEP (rad/s).")
     start, stop, step = (_speed(x, f"--speeds {text!r}") for x in parts)
-    if step <= 0:
-        raise InputError(f"--speeds {text!r}: STEP must be > 0.")
-    if not (stop - start) / step < MAX_SPEEDS:
-        raise InputError(f"--speeds {text!r}: more than {MAX_SPEEDS} speeds.")
-    return np.arange(start, stop + 0.5 * step, step)
+    return speed_range(start, stop, step, f"--speeds {text!r}")
 
 
 def _speed(text: str, where: str) -> float:
@@ -151,8 +150,7 @@ def run_point(args) -> int:
     """Run the ``point`` subcommand from a parsed namespace; returns the exit status."""
 
     try:
-        if args.output:
-            check_output_path(args.output)  # before the run, not after it
+        out = None if args.output is None else check_new_output(args.output, force=args.force, inputs=[])  # before the run, not after it
         params = _parse_params(args.param)
         speeds = parse_speeds(args.speeds)
         speed = _speed(str(args.speed), "--speed")
@@ -161,8 +159,9 @@ def run_point(args) -> int:
     except Exception as exc:  # a refusal in one line, a bug with its traceback
         return report_error(exc, debug=getattr(args, "debug", False))
     print(point_summary(ds, args.lines))
-    if args.output:
-        print(f"wrote {save(ds, args.output)}")
+    if out is not None:
+        with claimed_output(out):
+            print(f"wrote {save(ds, out)}")
     if args.plot:
         for path in save_point_figures(ds, args.plot):
             print(f"wrote {path}")

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 import os
 import pathlib
 
@@ -34,6 +35,8 @@ PARTIAL_SCHEMA = "dualrotor-jax/partial/1"
 #: First line of a checkpoint side file.
 PARTIAL_MAGIC = b"dualrotor-jax checkpoint/2\n"
 _RECORD = b"chunk "
+
+LOG = logging.getLogger(__name__)
 
 
 class CheckpointError(InputError):
@@ -163,11 +166,14 @@ class Checkpoint:
         self.lengths = lengths
         self.chunks: dict[int, dict] = {}
         self.damaged: list[int] = []
+        #: every chunk this checkpoint holds (resumed or written), to rebuild it if deleted
+        self.written: dict[int, dict] = {}
 
     def start(self) -> Checkpoint:
         """A new, empty checkpoint replacing any old one (atomically)."""
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        tmp.unlink(missing_ok=True)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
         try:
             os.write(fd, _header(self.digest, self.n_chunks, self.definition))
             os.fsync(fd)
@@ -195,6 +201,7 @@ class Checkpoint:
         if int(header.get("n_chunks", -1)) != self.n_chunks:
             raise CheckpointError(f"{self.path}: chunk count differs ({header.get('n_chunks')} != {self.n_chunks}); refusing to resume.")
         self.chunks, self.damaged = log["chunks"], log["damaged"]
+        self.written = dict(self.chunks)
         if log["end"] < log["size"]:  # a torn last record: cut it off before appending
             os.truncate(self.path, log["end"])
         return self
@@ -203,9 +210,21 @@ class Checkpoint:
         return self.chunks.get(index)
 
     def write(self, index: int, arrays: dict) -> None:
-        """Append a finished chunk (one record, fsynced); earlier records are untouched."""
-        record = _record(index, arrays)
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        """Append a finished chunk (one record, fsynced); earlier records are untouched.
+        A side file deleted meanwhile is written again whole (header and every chunk
+        so far): no finished chunk is lost."""
+        self.written[index] = arrays
+        try:
+            self._append(_record(index, arrays))
+        except FileNotFoundError:
+            LOG.warning("%s was deleted during the run: writing it again with the %d finished chunk(s).",
+                        self.path, len(self.written))
+            self.start()
+            for i, done in sorted(self.written.items()):
+                self._append(_record(i, done))
+
+    def _append(self, record: bytes) -> None:
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_NOFOLLOW | os.O_CLOEXEC)
         try:
             view = memoryview(record)
             while view:

@@ -1,20 +1,25 @@
 """Result files: HDF5 through xarray's ``h5netcdf`` engine, written atomically, verified.
 
-A file is written to a temporary name beside its destination (created with the
-mode the umask gives, as any new file), fsynced, read back and verified, and only
-then renamed over the destination, and the folder fsynced: the destination holds
-either its previous content or the complete new result, whenever the process dies.
+A file is built in memory, written to a temporary name beside its destination
+(created with the mode the umask gives, as any new file), fsynced, read back and
+verified, and only then renamed over the destination, and the folder fsynced: the
+destination holds either its previous content or the complete new result, whenever
+the process dies; a full disk or a file-size limit is one clear line.
 Every file carries ``dualrotor_schema``, the package version, HDF5's fletcher32
 checksum on every array and the SHA-256 of the whole result
 (:mod:`~dualrotor_jax._results.integrity`); :func:`load` verifies both and refuses
-missing, truncated, foreign and damaged files with one clear line.
+missing, truncated, foreign, unverifiable (no digest) and damaged files with one
+clear line.
 """
 
 from __future__ import annotations
 
+import glob
+import io
 import logging
 import os
 import pathlib
+import re
 import secrets
 
 import xarray as xr
@@ -25,7 +30,8 @@ from .cf import with_conventions
 from .checkpoint import PARTIAL_MAGIC, PARTIAL_SCHEMA, fsync_folder
 from .integrity import DIGEST_ATTR, result_digest, verify_digest
 
-__all__ = ["save", "load", "SCHEMA", "ResultFileError", "check_output_path", "result_attrs"]
+__all__ = ["save", "load", "SCHEMA", "ResultFileError", "check_output_path", "result_attrs", "result_kind",
+           "write_atomically", "remove_leftovers"]
 
 #: Version of the layout of result files (attrs, dims, variable names).
 SCHEMA = "dualrotor-jax/1"
@@ -53,62 +59,155 @@ def _stamp(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
-def check_output_path(path) -> pathlib.Path:
-    """Resolve ``path`` and check, before any work, that it can be written."""
-    p = pathlib.Path(path).expanduser().resolve()
+#: Bytes the side files add to an output's name: ``.OUT.h5.partial.<pid>.tmp`` is the
+#: longest (``.lock``, ``.partial`` and ``.OUT.h5.<hex>.tmp`` are shorter).
+SIDE_NAME_BYTES = len(".") + len(".partial") + len(".4194304") + len(".tmp")
+
+
+def _name_max(folder: pathlib.Path) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):  # pragma: no cover - file systems without the query
+        return 255
+
+
+def _check_side_file(side: pathlib.Path) -> None:
+    """A side file (``.lock``, ``.partial``) is absent or a plain file, never a link."""
+    if side.is_symlink():
+        raise InputError(f"{side} is a symbolic link; a side file is never written through a link: remove it "
+                         "(or choose another output).")
+    if side.exists() and not side.is_file():
+        raise InputError(f"{side} exists and is not a plain file; remove it (or choose another output).")
+
+
+def check_output_path(path, *, side_files: bool = False) -> pathlib.Path:
+    """Resolve ``path`` and check, before any work, that it can be written: a file
+    name (not empty, not a folder) in a writable folder, short enough for its
+    temporary and side files; with ``side_files``, its lock and checkpoint
+    (``.lock``, ``.partial``) are absent or plain files."""
+    text = str(os.fspath(path))
+    if not text.strip():
+        raise InputError("output path is empty; give a file name (-o OUT.h5).")
+    if text.endswith(("/", os.sep, "/.", "/..")) or text in (".", ".."):
+        raise InputError(f"output {text!r} names a folder; give a file name in it (e.g. -o {text.rstrip('/')}/OUT.h5).")
+    p = pathlib.Path(text).expanduser().resolve()
     if p.exists() and p.is_dir():
-        raise InputError(f"output {str(p)!r} is a directory, not a file path.")
+        raise InputError(f"output {str(p)!r} is a directory, not a file path; give a file name in it.")
     if not p.parent.is_dir():
-        raise InputError(f"output folder {str(p.parent)!r} does not exist.")
+        raise InputError(f"output folder {str(p.parent)!r} does not exist; create it first (mkdir -p).")
     if not os.access(p.parent, os.W_OK):
         raise InputError(f"output folder {str(p.parent)!r} is not writable.")
+    size, most = len(os.fsencode(p.name)), _name_max(p.parent)
+    if size + SIDE_NAME_BYTES > most:
+        raise InputError(f"output file name {p.name[:40]!r}... is {size} bytes; with its side files (.partial, .lock, "
+                         f"temporary files: {SIDE_NAME_BYTES} bytes more) it exceeds the {most} bytes this folder "
+                         "allows; choose a shorter name.")
+    if side_files:
+        for suffix in (".lock", ".partial"):
+            _check_side_file(p.with_name(p.name + suffix))
     return p
 
 
-def _write(result, tmp: pathlib.Path) -> None:
-    """The stamped result, its digest in the root attrs, into ``tmp`` (fsynced)."""
+def result_kind(result) -> str | None:
+    """What a result holds: ``"study"`` (a DataTree of one-at-a-time views),
+    ``"sweep"`` (a sweep or a study: ``direction`` and ``speed`` dims), ``"point"``
+    (an operating point), ``"campbell"`` (a Campbell diagram); None for anything else."""
+    if isinstance(result, xr.DataTree):
+        nodes = [n for n in result.subtree if n.has_data]
+        ok = nodes and all(result_kind(n.to_dataset()) == "sweep" for n in nodes)
+        return "study" if ok else None
+    if not isinstance(result, xr.Dataset):
+        return None
+    if "response_type" in result.data_vars:
+        return "point"
+    if "natural_frequency" in result.data_vars and "mode" in result.dims:
+        return "campbell"
+    if {"direction", "speed"} <= set(result.dims):
+        return "sweep"
+    return None
+
+
+def _netcdf_bytes(result) -> bytes:
+    """The stamped result, its digest in the root attrs, as the bytes of an HDF5 file
+    (built in memory, so that a full disk meets a plain write, never HDF5's)."""
+    buf = io.BytesIO()
     if isinstance(result, xr.DataTree):
         tree = with_conventions(result.copy())
         tree.attrs["dualrotor_schema"] = SCHEMA
         tree.attrs.setdefault("dualrotor_jax_version", __version__)
         tree.attrs[DIGEST_ATTR] = result_digest(tree)
         encoding = {node.path: _encoding(node.to_dataset(inherit=False)) for node in tree.subtree if node.has_data}
-        tree.to_netcdf(tmp, engine="h5netcdf", encoding=encoding)
-    elif isinstance(result, xr.Dataset):
+        tree.to_netcdf(buf, engine="h5netcdf", encoding=encoding)
+    else:
         ds = _stamp(result)
         ds.attrs[DIGEST_ATTR] = result_digest(ds)
-        ds.to_netcdf(tmp, engine="h5netcdf", encoding=_encoding(ds))
-    else:
-        raise TypeError(f"save: expected an xarray Dataset or DataTree, got {type(result).__name__}.")
-    fd = os.open(tmp, os.O_RDONLY)
+        ds.to_netcdf(buf, engine="h5netcdf", encoding=_encoding(ds))
+    return buf.getvalue()
+
+
+def write_atomically(dest: pathlib.Path, data: bytes, check=None) -> pathlib.Path:
+    """Write ``data`` to a temporary file beside ``dest`` (the umask decides its mode),
+    fsync it, ``check(tmp)`` it, rename it over ``dest`` and fsync the folder: ``dest``
+    holds its previous content or ``data``, whenever the process dies. A full disk or
+    a file-size limit is one :class:`ResultFileError` line, ``dest`` untouched."""
+    tmp = dest.with_name(f".{dest.name}.{secrets.token_hex(4)}.tmp")
     try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        if check is not None:
+            check(tmp)
+        os.replace(tmp, dest)
+        fsync_folder(dest.parent)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        kept = "its previous content is untouched" if dest.exists() else "nothing was written"
+        raise ResultFileError(f"{dest}: could not be written ({exc.strerror or exc}; a full disk or a file-size "
+                              f"limit?); {kept}.") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return dest
 
 
 def save(result, path) -> pathlib.Path:
-    """Write a sweep/study ``Dataset`` (or a ``DataTree`` of them) to HDF5, atomically.
+    """Write a sweep/study ``Dataset`` (or a ``DataTree`` of them), an operating point
+    or a Campbell diagram to HDF5, atomically (:func:`write_atomically`).
 
     Variables are compressed (zlib, shuffle) and checksummed (fletcher32); the
     CF-1.10 attributes (:mod:`~dualrotor_jax._results.cf`) are brought up to date with
     the result's ``parameters``; the result's SHA-256 goes into
     ``attrs["dualrotor_sha256"]``. The file is verified by reading it back before it
-    replaces ``path``. Returns the resolved path.
+    replaces ``path``. Anything else (:func:`result_kind` None) is refused. Returns
+    the resolved path.
     """
+    if not isinstance(result, (xr.Dataset, xr.DataTree)):
+        raise TypeError(f"save: expected an xarray Dataset or DataTree, got {type(result).__name__}.")
+    if result_kind(result) is None:
+        raise InputError("save: not a dualrotor-jax result (a sweep, a study, an operating point or a Campbell "
+                         "diagram); write other data with xarray's to_netcdf.")
     dest = check_output_path(path)
-    tmp = dest.with_name(f".{dest.name}.{secrets.token_hex(4)}.tmp")
-    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))  # the umask decides the mode
-    try:
-        _write(result, tmp)
-        load(tmp)  # read back whole: checksums and digest
-        os.replace(tmp, dest)
-        fsync_folder(dest.parent)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    write_atomically(dest, _netcdf_bytes(result), check=load)  # read back whole: checksums and digest
     LOG.info("wrote %s (%.1f MB)", dest, dest.stat().st_size / 1e6)
     return dest
+
+
+def remove_leftovers(dest: pathlib.Path) -> list[pathlib.Path]:
+    """Remove the temporary files a killed writer of ``dest`` (or of its checkpoint)
+    left beside it; call it only while holding ``dest``'s lock. Returns them."""
+    # exactly the names write_atomically and Checkpoint.start give, no other output's
+    ours = re.compile(rf"\.{re.escape(dest.name)}\.([0-9a-f]{{8}}|partial\.[0-9]+)\.tmp")
+    found = []
+    for tmp in dest.parent.glob(f".{glob.escape(dest.name)}.*.tmp"):
+        if ours.fullmatch(tmp.name) and tmp.is_file() and not tmp.is_symlink():
+            tmp.unlink(missing_ok=True)
+            found.append(tmp)
+    return found
 
 
 def result_attrs(path) -> tuple[dict, bool]:
@@ -134,9 +233,11 @@ def _open(p: pathlib.Path, groups: bool):
 
 def load(path, *, verify: bool = True) -> xr.Dataset | xr.DataTree:
     """Read a result written by :func:`save`: a ``Dataset``, or a ``DataTree`` for a
-    one-at-a-time study. Refuses missing, empty, truncated and foreign files, and,
-    with ``verify`` (the default), files whose checksums or SHA-256 do not match
-    their data (damaged or edited)."""
+    one-at-a-time study, an operating point or a Campbell diagram. Refuses missing,
+    empty, truncated and foreign files (other HDF5, or no result of this package),
+    and, with ``verify`` (the default), files whose SHA-256 is missing or does not
+    match their data (damaged or edited); ``verify=False`` reads them for
+    inspection. HDF5's fletcher32 checksums are always checked."""
     p = pathlib.Path(path).expanduser()
     if not p.is_file():
         raise ResultFileError(f"{str(p)!r}: no such file.")
@@ -167,7 +268,16 @@ def load(path, *, verify: bool = True) -> xr.Dataset | xr.DataTree:
         result = _open(p, groups)
     except Exception as exc:  # fletcher32 failures surface here, as h5py OSErrors
         raise ResultFileError(f"{str(p)!r}: cannot be read as a dualrotor-jax result (damaged?): {' '.join(str(exc).split())}") from None
-    if verify and verify_digest(result) is False:
+    if result_kind(result) is None:
+        raise ResultFileError(f"{str(p)!r}: carries the dualrotor-jax schema but holds no result of it (no sweep, "
+                              "study, operating point or Campbell diagram); open it with xarray.")
+    verified = verify_digest(result) if verify else True
+    if verified is None:
+        raise ResultFileError(
+            f"{str(p)!r}: has no SHA-256 digest ({DIGEST_ATTR!r}), so it cannot be verified (written by other "
+            "software, or edited); load(path, verify=False) (dualrotor info --no-verify) inspects it."
+        )
+    if verified is False:
         raise ResultFileError(
             f"{str(p)!r}: damaged or edited: its data do not match the SHA-256 stored when it was written; "
             "recompute it (or load(path, verify=False) to inspect it)."

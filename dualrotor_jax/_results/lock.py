@@ -17,6 +17,7 @@ import json
 import os
 import pathlib
 import socket
+import stat
 
 from .._params.errors import InputError
 
@@ -60,9 +61,24 @@ class OutputLock:
         self.fd: int | None = None
         self.stale: dict | None = None
 
+    def _open(self) -> int:
+        """The lock file, opened or created: never through a symbolic link (its target
+        would be overwritten with the lock record), always a plain file."""
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | os.O_NOFOLLOW | os.O_NONBLOCK, 0o666)
+        except OSError as exc:
+            if self.path.is_symlink():
+                raise InputError(f"{self.path} is a symbolic link; a lock file is never written through a link: "
+                                 "remove it (or choose another output).") from None
+            raise InputError(f"{self.path}: cannot open the lock file ({exc.strerror}).") from None
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise InputError(f"{self.path} exists and is not a plain file; remove it (or choose another output).")
+        return fd
+
     def acquire(self) -> OutputLock:
         for _ in range(5):  # the file we lock may be unlinked by a finishing holder meanwhile
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+            fd = self._open()
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:

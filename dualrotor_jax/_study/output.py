@@ -25,30 +25,22 @@ another result or file        refused / replaced   refused / replaced with ``ove
 from __future__ import annotations
 
 import logging
-import os
 import pathlib
 from collections.abc import Callable
 
+import numpy as np
+
 from .._params.errors import InputError
+from .._params.limits import check_count
 from .._results.checkpoint import Checkpoint, CheckpointError, partial_path
-from .._results.files import SCHEMA, ResultFileError, check_output_path, load, result_attrs, save
+from .._results.files import SCHEMA, ResultFileError, check_output_path, load, remove_leftovers, result_attrs, save
 from .._results.lock import OutputLock
+from .._results.output_file import check_not_an_input
 from .definition import StudyDefinition
 
-__all__ = ["StudyOutput", "check_not_an_input"]
+__all__ = ["StudyOutput", "check_not_an_input", "check_flag", "check_run_options"]
 
 LOG = logging.getLogger(__name__)
-
-
-def check_not_an_input(output: pathlib.Path, inputs) -> None:
-    """Refuse an output path that is one of the run's inputs (the study file)."""
-    for given in inputs:
-        if not given:
-            continue
-        p = pathlib.Path(given).expanduser()
-        same = p.resolve() == output or (p.exists() and output.exists() and os.path.samefile(p, output))
-        if same:
-            raise InputError(f"output {str(output)!r} is the study file {str(given)!r} itself; choose another -o.")
 
 
 def _state(output: pathlib.Path, digest: str, verify: bool = True):
@@ -72,6 +64,24 @@ def _state(output: pathlib.Path, digest: str, verify: bool = True):
         return "damaged", None
 
 
+def check_flag(name: str, value) -> bool:
+    """A yes/no option of a run (``resume``, ``overwrite``): a bool, never a string
+    (``"false"`` is not False) or a number."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"{name} = {value!r}: expected True or False (a boolean).")
+    return bool(value)
+
+
+def check_run_options(*, resume, overwrite, threads) -> None:
+    """The options of :func:`~dualrotor_jax.run_study` that no definition checks:
+    ``resume``/``overwrite`` booleans, ``threads`` None or a whole number >= 1 (not a
+    bool, a float or a string)."""
+    check_flag("resume", resume)
+    check_flag("overwrite", overwrite)
+    if threads is not None:
+        check_count("threads", threads, 1)
+
+
 class StudyOutput:
     """The output of one run of ``study`` (a context manager holding its lock).
 
@@ -82,11 +92,11 @@ class StudyOutput:
 
     def __init__(self, output, study: StudyDefinition, lengths: dict, *, resume: bool, overwrite: bool,
                  report: Callable[[str], None] | None = None):
-        self.output = check_output_path(output)
+        self.resume, self.overwrite = check_flag("resume", resume), check_flag("overwrite", overwrite)
+        self.output = check_output_path(output, side_files=True)
         check_not_an_input(self.output, [study.source])
         self.partial = partial_path(self.output)
         self.study, self.lengths = study, lengths
-        self.resume, self.overwrite = bool(resume), bool(overwrite)
         self.report = report or LOG.info
         self.action, self.existing, self.checkpoint = "", None, None
         self._lock = OutputLock(self.output)
@@ -98,6 +108,8 @@ class StudyOutput:
                 s = self._lock.stale
                 self.report(f"took over {self._lock.path.name}, left by process {s.get('pid')} on {s.get('host')} "
                             f"(started {s.get('started')}), which is no longer running.")
+            for tmp in remove_leftovers(self.output):
+                self.report(f"removed {tmp.name}, a temporary file a killed run left.")
             self._decide()
         except BaseException:
             self._lock.release()
@@ -167,7 +179,21 @@ class StudyOutput:
         self.action, self.checkpoint = "resume", checkpoint
 
     def publish(self, result) -> None:
-        """Replace the output by the complete result (verified), then drop the checkpoint."""
-        save(result, self.output)
+        """Replace the output by the complete result (verified), then drop the checkpoint.
+        Where the result cannot be written (a full disk), the checkpoint stays and the
+        refusal says how to complete the run."""
+        try:
+            save(result, self.output)
+        except ResultFileError as exc:
+            if self.checkpoint is None or not self.partial.exists():
+                raise
+            raise ResultFileError(f"{exc} The finished chunks are kept in {self.partial.name}: make room, then run "
+                                  f"again with {self.rerun_flags()} to complete it without recomputing them.") from None
         if self.checkpoint is not None:
             self.checkpoint.remove()
+
+    def rerun_flags(self) -> str:
+        """The options with which a rerun completes this run from its checkpoint:
+        ``--resume``, and ``--force`` where the output holds another file."""
+        other = self.output.exists() and _state(self.output, self.study.digest(), verify=False)[0] == "other"
+        return "--resume --force (resume=True, overwrite=True)" if other else "--resume (resume=True)"

@@ -34,7 +34,7 @@ from .._results.dataset import sweep_dataset
 from .assemble import study_attrs, view_dataset
 from .definition import StudyDefinition, define_study
 from .executor import resolve_executor
-from .output import StudyOutput
+from .output import StudyOutput, check_run_options
 from .progress import StudyProgress
 from .plan import StudyPlan, chunk_lengths, plan_study
 
@@ -222,6 +222,7 @@ def run_study(
         :meth:`StudyDefinition.from_record`), ``study_digest``,
         ``integrated_members`` and the provenance of :func:`sweep`.
     """
+    check_run_options(resume=resume, overwrite=overwrite, threads=threads)
     if isinstance(grid, StudyDefinition):
         if speeds is not None or params is not None:
             raise TypeError("run_study(study, ...): speeds and params come from the study definition.")
