@@ -7,7 +7,11 @@ NumPy/xarray float64 results, leaving the caller's JAX session as it was (see
 ``dualrotor_jax._x64``).
 """
 
-import logging as _logging
+from ._startup import stop_at_once_while_starting as _stop_at_once_while_starting
+
+_stop_at_once_while_starting()  # the command only: Ctrl-C during the imports below
+
+import logging as _logging  # noqa: E402
 
 from ._version import __version__ as __version__
 

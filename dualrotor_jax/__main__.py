@@ -3,6 +3,6 @@ default study (run-up / run-down at the embedded defaults) into ``defaults.h5``.
 
 import sys
 
-from ._cli.main import main
+from ._cli import main
 
 sys.exit(main(sys.argv[1:] or ["run"]))

@@ -33,6 +33,7 @@ import os
 import pathlib
 import re
 import sys
+import urllib.parse
 
 import numpy as np
 import xarray as xr
@@ -45,7 +46,8 @@ from .._engine.cache import cache_opted_out, compilation_cache
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
-from .._results.files import check_output_path, load
+from .._params.limits import check_refinement
+from .._results.files import check_output_path, load, result_kind
 from .._study.executor import resolve_executor
 from .._study.output import check_not_an_input
 from .._study.size import runtime_estimate
@@ -54,6 +56,9 @@ from .._study.study_file import default_study, read_study
 from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
 from .errors import report_error
+from .interrupt import begin, interrupted, say_once
+from .other_files import KINDS as _KINDS
+from .other_files import other_summary, plot_other
 from .maps import add_map_arguments, plot_maps
 from .orders import add_order_arguments, plot_orders, wants_orders
 from .export import add_parser as add_export_parser
@@ -158,11 +163,38 @@ def _summary_lines(result, resolution: float | None = None) -> list[str]:
     return lines
 
 
+def _check_scheduler(address: str) -> str:
+    """``--scheduler``: a Dask scheduler address ``SCHEME://HOST:PORT`` (``tcp://host:8786``)."""
+    try:
+        url = urllib.parse.urlsplit(address)
+        ok = bool(url.scheme and url.hostname and url.port)
+    except ValueError:
+        ok = False
+    if not ok:
+        raise CLIError(f"--scheduler {address!r}: expected a Dask scheduler address SCHEME://HOST:PORT, "
+                       "e.g. tcp://localhost:8786.")
+    return address
+
+
+def _executor(args):
+    """The Dask executor of ``--workers`` / ``--scheduler`` (None: this process)."""
+    if args.workers is None and args.scheduler is None:
+        return None
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
+    try:
+        return resolve_executor(workers=args.workers, scheduler=args.scheduler)
+    except (OSError, TimeoutError) as exc:
+        where = f"--scheduler {args.scheduler}" if args.scheduler else f"--workers {args.workers}"
+        raise CLIError(f"{where}: cannot reach the Dask cluster ({' '.join(str(exc).split()) or type(exc).__name__}); "
+                       "is the scheduler running at that address?") from None
+
+
 def _cmd_run(args) -> int:
     study = read_study(args.study) if args.study else default_study()
     if args.speeds is not None:  # a quick look at a study on a few speeds
         study = study.replace(speeds=parse_speeds(args.speeds))
-    out = check_output_path(args.output if args.output else default_output(study.name))
+    out = check_output_path(args.output if args.output is not None else default_output(study.name), side_files=True)
     check_not_an_input(out, [args.study])
     progress = sys.stderr.isatty() and not (args.no_progress or args.quiet)
     if args.threads is not None and args.threads < 1:
@@ -171,20 +203,20 @@ def _cmd_run(args) -> int:
         _check_plot_folder(args.plot)
     if args.refine_jumps is not None:
         study = study.replace(jump_resolution=args.refine_jumps)
+    if study.jump_resolution is not None:  # before the study integrates
+        check_refinement(study.jump_resolution, study.speeds)
     # also checks steps per window and phases: refusals come here
     estimate = runtime_estimate(study, threads=args.workers or args.threads or default_threads())
     if estimate.seconds >= LONG_RUN_S:
         _say(estimate.text())
-    executor = None
-    if args.workers is not None or args.scheduler is not None:
-        executor = resolve_executor(workers=args.workers, scheduler=args.scheduler)
+    executor = _executor(args)
     try:
         result = study.run(
             progress=progress, output=out, resume=args.resume, overwrite=args.force, executor=executor,
             threads=args.threads, report=_say,
         )
     except KeyboardInterrupt:
-        _say(f"interrupted; the finished chunks are kept in {out.name}.partial: run again with --resume to complete it.")
+        say_once(_interrupted_line(out, args))
         return 130
     finally:
         if executor is not None:
@@ -200,22 +232,55 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _interrupted_line(out: pathlib.Path, args) -> str:
+    """What an interrupted ``run`` says: where its finished chunks are and the rerun
+    that completes them (``--resume``, with ``--force`` where the output holds another file)."""
+    partial = out.with_name(out.name + ".partial")
+    if not partial.exists():
+        return "interrupted before any chunk was finished; nothing was written."
+    rerun = "--resume --force" if args.force and out.exists() else "--resume"
+    study = f" {args.study}" if args.study else ""
+    return (f"interrupted; the finished chunks are kept in {partial.name}: "
+            f"`dualrotor run{study} -o {out} {rerun}` completes it.")
+
+
 def _has_failures(result) -> bool:
     if isinstance(result, xr.DataTree):
         return any(_has_failures(n.to_dataset()) for n in result.children.values())
     return "status" in result and bool(np.any(result.status.values != 0))
 
 
+def _refinable(result, resolution) -> None:
+    """``info --refine-jumps``: a sweep or study file, refined finer than its grid."""
+    kind = result_kind(result)
+    if kind not in ("sweep", "study"):
+        raise CLIError(f"--refine-jumps: {_KINDS[kind]} has no jumps to refine (only sweeps and studies do).")
+    nodes = [n.to_dataset() for n in result.children.values()] if kind == "study" else [result]
+    for ds in nodes:
+        check_refinement(resolution, ds.speed.values)
+
+
 def _cmd_info(args) -> int:
-    result = load(args.file)
+    result = load(args.file, verify=not args.no_verify)
     resolution = None if args.refine_jumps is None else check_jump_resolution(args.refine_jumps)
-    for line in _summary_lines(result, resolution):
+    if resolution is not None:
+        _refinable(result, resolution)
+    if args.no_verify:
+        print("not verified (--no-verify): the data may be damaged or edited")
+    kind = result_kind(result)
+    lines = _summary_lines(result, resolution) if kind in ("sweep", "study") else other_summary(result, kind)
+    for line in lines:
         print(line)
     return 0
 
 
 def _cmd_plot(args) -> int:
     result = load(args.file)
+    kind = result_kind(result)
+    if kind not in ("sweep", "study"):
+        for p in plot_other(result, kind, args):
+            print(f"plot {p}")
+        return 0
     outdir = pathlib.Path(args.output or ".")
     stem = figure_stem(result, pathlib.Path(args.file).stem)
     sweeps = plot_result(result, args.var, outdir, stem=stem) if args.var or not (args.map or wants_orders(args)) else []
@@ -253,6 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     info = sub.add_parser("info", help="describe a result file: dims, grid, failures, jumps")
     info.add_argument("file")
     info.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s from the file's stored end states")
+    info.add_argument("--no-verify", action="store_true",
+                      help="describe a file whose SHA-256 digest is missing or does not match (to inspect it)")
     info.set_defaults(func=_cmd_info)
 
     plot = sub.add_parser("plot", help="plot variables of a result file")
@@ -310,11 +377,13 @@ def _cache_for(args):
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if not interrupted():
+        begin()
     try:
         with _logging_for(args), _cache_for(args):
             return int(args.func(args) or 0)
     except KeyboardInterrupt:
-        _say("interrupted.")
+        say_once("interrupted.")
         return 130
     except Exception as exc:  # a refusal in one line, a bug with its traceback (_cli.errors)
         return report_error(exc, debug=args.debug)

@@ -8,10 +8,12 @@ A study result has grid dims besides order, direction and speed: ``--at NAME=VAL
 
 from __future__ import annotations
 
+import math
 import pathlib
 
 import xarray as xr
 
+from .._params.errors import InputError
 from .._plot.orders import plot_bode, plot_order_map, plot_polar
 from .._plot.sweep import figure_path
 
@@ -35,14 +37,34 @@ def wants_orders(args) -> bool:
 
 def _point(result, at: list[str]) -> xr.Dataset:
     if isinstance(result, xr.DataTree):
-        raise ValueError("--bode/--polar/--order-map need a sweep or a product/zip study; this file is a one-at-a-time tree.")
+        raise InputError("--bode/--polar/--order-map need a sweep or a product/zip study; this file is a one-at-a-time tree.")
     ds = result
     for item in at:
-        name, sep, value = item.partition("=")
-        if not sep or name not in ds.dims:
-            raise ValueError(f"--at {item!r}: expected NAME=VALUE with NAME one of the grid dims {[d for d in ds.dims if d not in ('order', 'direction', 'speed')]}.")
-        ds = ds.isel({name: int(value[1:])}) if value.startswith("#") else ds.sel({name: float(value)}, method="nearest")
+        ds = _select(ds, item)
     return ds
+
+
+def _select(ds: xr.Dataset, item: str) -> xr.Dataset:
+    """``--at NAME=VALUE`` (the grid value nearest VALUE) or ``NAME=#I`` (the I-th value)."""
+    name, sep, value = item.partition("=")
+    dims = [d for d in ds.dims if d not in ("order", "direction", "speed", "state")]
+    if not sep or name not in dims:
+        raise InputError(f"--at {item!r}: expected NAME=VALUE or NAME=#INDEX with NAME one of the grid dims "
+                         f"({', '.join(dims) or 'none: this file has no grid'}).")
+    n = ds.sizes[name]
+    if value.startswith("#"):
+        index = value[1:]
+        if not (index.isdigit() and int(index) < n):
+            raise InputError(f"--at {item!r}: #INDEX must be a whole number from 0 to {n - 1} ({name} has {n} values).")
+        return ds.isel({name: int(index)})
+    try:
+        number = float(value)
+    except ValueError:
+        number = float("nan")
+    if not math.isfinite(number):
+        raise InputError(f"--at {item!r}: VALUE must be a finite number in the unit of {name} "
+                         f"({ds[name].attrs.get('units', 'SI')}), or #INDEX.")
+    return ds.sel({name: number}, method="nearest")
 
 
 def plot_orders(result, args, outdir: pathlib.Path, stem: str) -> list[pathlib.Path]:

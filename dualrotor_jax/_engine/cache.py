@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import os
 import pathlib
+import tempfile
 from collections.abc import Iterator
 
 import jax
@@ -41,9 +42,29 @@ def active_cache_dir() -> pathlib.Path | None:
     return _ACTIVE
 
 
+def _home() -> str:
+    """The user's home: ``$HOME`` where it is an absolute path, else the password
+    database's entry (an empty or relative ``HOME`` never puts the cache in ``/``
+    or in the working directory)."""
+    home = os.environ.get("HOME", "")
+    if os.path.isabs(home) and home != "/":
+        return home
+    try:
+        import pwd
+
+        home = pwd.getpwuid(os.getuid()).pw_dir
+    except (ImportError, KeyError):  # pragma: no cover - no password database
+        home = ""
+    if os.path.isabs(home) and home != "/":
+        return home
+    return os.path.join(tempfile.gettempdir(), f"dualrotor-jax-{os.getuid()}")
+
+
 def default_cache_dir() -> pathlib.Path:
-    """``$XDG_CACHE_HOME/dualrotor-jax/jax``, else ``~/.cache/dualrotor-jax/jax``."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    """``$XDG_CACHE_HOME/dualrotor-jax/jax`` (an absolute path), else
+    ``~/.cache/dualrotor-jax/jax``."""
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = xdg if os.path.isabs(xdg) else os.path.join(_home(), ".cache")
     return pathlib.Path(base) / "dualrotor-jax" / "jax"
 
 
