@@ -23,6 +23,8 @@ from dualrotor_jax._cli.main import main
 from dualrotor_jax._results import checkpoint as checkpoint_module
 from dualrotor_jax._results import files as files_module
 from dualrotor_jax._results.checkpoint import Checkpoint, partial_path, read_partial
+from dualrotor_jax._engine import batched
+from dualrotor_jax._results.integrity import result_digest
 from dualrotor_jax._results.lock import OutputLock, lock_path
 from dualrotor_jax._study import executor
 from kill_run import fake_chunk
@@ -129,15 +131,20 @@ def test_output_names_come_only_from_o_or_a_bare_study_name(fake_engine, tmp_pat
 def test_an_output_equal_to_the_study_file_is_refused(studies, capsys):
     a = studies[0]
     assert _run(a, "-o", a) == 2
-    assert "is the study file" in capsys.readouterr().err
+    assert "is the input" in capsys.readouterr().err
     assert a.read_text() == A
+
+
+def _tiny_result() -> xr.Dataset:
+    """The smallest dataset shaped as a sweep (direction, speed)."""
+    return xr.Dataset({"x": (("direction", "speed"), np.zeros((2, 3)))},
+                      coords={"direction": ["up", "down"], "speed": [400.0, 450.0, 500.0]})
 
 
 def test_modes_follow_the_umask(tmp_path):
     old = os.umask(0o027)
     try:
-        ds = xr.Dataset({"x": ("speed", np.arange(3.0))})
-        path = dj.save(ds, tmp_path / "r.h5")
+        path = dj.save(_tiny_result(), tmp_path / "r.h5")
         cp = Checkpoint(tmp_path / "r.h5.partial", "d", 1, definition={}).start()
         with OutputLock(tmp_path / "r.h5") as lock:
             lock_mode = os.stat(lock.path).st_mode & 0o777
@@ -162,7 +169,7 @@ def test_save_fsyncs_the_file_before_the_rename_and_the_folder_after(tmp_path, m
 
     monkeypatch.setattr(files_module.os, "fsync", fsync)
     monkeypatch.setattr(files_module.os, "replace", replace)
-    dj.save(xr.Dataset({"x": ("speed", np.arange(3.0))}), tmp_path / "r.h5")
+    dj.save(_tiny_result(), tmp_path / "r.h5")
     assert events.index("fsync-file") < events.index("rename") < events.index("fsync-folder")
     assert [p.name for p in tmp_path.iterdir()] == ["r.h5"]  # no temporary left
 
@@ -368,6 +375,7 @@ def test_every_kill_point_leaves_old_or_new_and_resume_completes(point, force, f
     assert again.returncode == 0, again.stderr[-2000:]
     assert _same_data(out, reference_a)
     assert not partial_path(out).exists() and not lock_path(out).exists()
+    assert not list(tmp_path.glob(".*.tmp"))  # a kill's temporary files are removed by the rerun
 
 
 @pytest.mark.slow
@@ -391,3 +399,240 @@ def test_random_kills_of_the_real_engine_leave_old_or_new(studies, tmp_path):
         _old_or_new(out, old, reference)
     assert _kill_run("none", a, "-o", out, "--force", "--resume", fake=False).returncode == 0
     assert _same_data(out, reference)
+
+
+# -- foreign, unverifiable and other files of the tool ---------------------------------------
+def _one_line_err(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("dualrotor: error:") and len(err.splitlines()) == 1, err
+    return err
+
+
+def test_a_foreign_file_is_refused_by_load_and_info_in_one_line(tmp_path, capsys):
+    plain = tmp_path / "plain.h5"  # another program's file that copies the schema tag, no digest
+    _tiny_result().assign_attrs(dualrotor_schema=files_module.SCHEMA).to_netcdf(plain, engine="h5netcdf")
+    with pytest.raises(dj.InputError, match="no SHA-256 digest"):
+        dj.load(plain)
+    assert main(["info", str(plain)]) == 2 and "--no-verify" in _one_line_err(capsys)
+    assert dj.load(plain, verify=False).sizes["speed"] == 3  # to inspect it, on request
+    assert main(["info", str(plain), "--no-verify"]) == 0 and "not verified" in capsys.readouterr().out
+    other = xr.Dataset({"a": ("x", np.arange(3.0))})
+    with pytest.raises(dj.InputError, match="not a dualrotor-jax result"):
+        dj.save(other, tmp_path / "other.h5")
+    assert not (tmp_path / "other.h5").exists()
+    tagged = tmp_path / "tagged.h5"  # any dataset, tagged and with a matching digest
+    stamped = other.assign_attrs(dualrotor_schema=files_module.SCHEMA)
+    stamped.attrs["dualrotor_sha256"] = result_digest(stamped)
+    stamped.to_netcdf(tagged, engine="h5netcdf")
+    for command in (["info", str(tagged)], ["export", str(tagged), "--csv", str(tmp_path / "t.csv")],
+                    ["plot", str(tagged), "-o", str(tmp_path)]):
+        assert main(command) == 2 and "holds no result" in _one_line_err(capsys)
+
+
+def test_a_result_without_its_digest_is_refused_unless_inspected(fake_engine, studies, tmp_path, capsys):
+    out = tmp_path / "out.h5"
+    assert _run(studies[0], "-o", out) == 0
+    with h5py.File(out, "r+") as f:  # the digest deleted and a value edited
+        del f.attrs["dualrotor_sha256"]
+        f["dynamic_load"][0, 0, 0] = 1.0
+    with pytest.raises(dj.InputError, match="no SHA-256 digest"):
+        dj.load(out)
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 2 and "cannot be verified" in _one_line_err(capsys)
+    assert float(dj.load(out, verify=False).dynamic_load[0, 0, 0]) == 1.0
+
+
+def test_info_export_and_plot_handle_the_tools_campbell_and_point_files(tmp_path, capsys):
+    """A Campbell diagram and an operating point written by their commands: info
+    describes them, plot draws their figures (and says what it can plot), export
+    tables the Campbell diagram and refuses the point in one line; no traceback."""
+    camp, point = tmp_path / "c.h5", tmp_path / "p.h5"
+    assert main(["campbell", "--speeds", "0:600:300", "--bearing", "open", "-o", str(camp)]) == 0
+    assert main(["point", "--speed", "600", "--speeds", "600:610:10", "--revolutions", "6", "-o", str(point)]) in (0, 1)
+    capsys.readouterr()
+    for path, kind in ((camp, "Campbell"), (point, "operating-point")):
+        assert main(["info", str(path)]) == 0 and kind in capsys.readouterr().out
+        assert main(["plot", str(path), "-o", str(tmp_path / "figs")]) == 0 and "plot " in capsys.readouterr().out
+        assert main(["plot", str(path), "--var", "F_b"]) == 2 and "draws" in _one_line_err(capsys)
+    assert main(["export", str(camp), "--csv", str(tmp_path / "c.csv")]) == 0
+    assert main(["export", str(point), "--csv", str(tmp_path / "p.csv")]) == 2 and "operating point" in _one_line_err(capsys)
+    assert not (tmp_path / "p.csv").exists()
+
+
+# -- side files: checked with the output, never written through a link ------------------------
+def test_a_symlinked_lock_or_checkpoint_is_refused_and_its_target_untouched(studies, tmp_path, capsys):
+    out = tmp_path / "out.h5"
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    for side in (lock_path(out), partial_path(out)):
+        side.symlink_to(victim)
+        assert _run(studies[0], "-o", out) == 2 and "symbolic link" in _one_line_err(capsys)
+        side.unlink()
+    assert victim.read_text() == "precious" and not out.exists()
+    lock_path(out).symlink_to(victim)
+    with pytest.raises(dj.InputError, match="symbolic link"):
+        OutputLock(out).acquire()
+    assert victim.read_text() == "precious"
+
+
+@pytest.mark.parametrize("output, match", [("", "empty"), ("newdir/", "names a folder"), ("missing/out.h5", "does not exist"),
+                                           ("o" * 240 + ".h5", "side files")])
+def test_an_output_path_that_cannot_hold_its_side_files_is_refused_before_the_run(output, match, studies, tmp_path,
+                                                                                 monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert _run(studies[0], "-o", output) == 2 and match in _one_line_err(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_checkpoint_deleted_during_the_run_keeps_its_finished_chunks(fake_engine, studies, tmp_path, reference_a,
+                                                                     monkeypatch, capsys):
+    out = tmp_path / "out.h5"
+    monkeypatch.setenv("DUALROTOR_THREADS", "1")
+    calls = {"n": 0}
+
+    def chunk(*args, **kw):  # the user deletes the checkpoint after chunk 1, then presses Ctrl-C at chunk 3
+        calls["n"] += 1
+        if calls["n"] == 2:
+            partial_path(out).unlink()
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return fake_chunk(*args, **kw)
+
+    monkeypatch.setattr(executor, "integrate_chunk", chunk)
+    assert _run(studies[0], "-o", out) == 130
+    assert sorted(read_partial(partial_path(out))["chunks"]) == [0, 1]  # written again whole
+    monkeypatch.setattr(executor, "integrate_chunk", fake_chunk)
+    capsys.readouterr()
+    assert _run(studies[0], "-o", out, "--resume") == 0
+    assert "2 of 3 chunk(s) done" in capsys.readouterr().err and _same_data(out, reference_a)
+
+
+def test_the_rerun_an_interrupted_run_advises_completes_it(fake_engine, studies, tmp_path, reference_a, monkeypatch, capsys):
+    a, b = studies
+    out = tmp_path / "out.h5"
+    assert _run(b, "-o", out) == 0  # another study's result, replaced with --force
+    _stop_at_chunk(monkeypatch, 2)
+    capsys.readouterr()
+    assert _run(a, "-o", out, "--force") == 130
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    advice = line.split("`")[1].split()
+    assert advice[:2] == ["dualrotor", "run"] and "--resume" in advice
+    monkeypatch.setattr(executor, "integrate_chunk", fake_chunk)
+    assert _run(*advice[2:]) == 0 and _same_data(out, reference_a)
+
+
+def test_temporary_files_a_killed_save_left_are_removed_by_the_next_run(fake_engine, studies, tmp_path, reference_a):
+    out = tmp_path / "out.h5"
+    ours = [tmp_path / ".out.h5.0123abcd.tmp", tmp_path / ".out.h5.partial.4321.tmp"]
+    theirs = tmp_path / ".out.h5.x.h5.0123abcd.tmp"  # another output's (out.h5.x.h5) temporary file
+    for p in ours + [theirs]:
+        p.write_bytes(b"half a file")
+    assert _run(studies[0], "-o", out) == 0 and _same_data(out, reference_a)
+    assert not any(p.exists() for p in ours) and theirs.exists()
+
+
+# -- every command that writes a file follows run's rules -------------------------------------
+def test_export_campbell_and_point_refuse_existing_files_and_their_inputs(fake_engine, studies, tmp_path, capsys):
+    out, table = tmp_path / "out.h5", tmp_path / "t.csv"
+    assert _run(studies[0], "-o", out) == 0
+    table.write_text("my notes")
+    study_text = studies[0].read_text()
+    before = batched.TRACE_COUNT
+    for command, match in ((["export", str(out), "--csv", str(table)], "exists"),
+                           (["export", str(out), "--csv", str(out), "--force"], "is the input"),
+                           (["campbell", str(studies[0]), "-o", str(table)], "exists"),
+                           (["campbell", str(studies[0]), "-o", str(studies[0]), "--force"], "is the input"),
+                           (["point", "--speed", "600", "-o", str(table)], "exists")):
+        assert main(command) == 2 and match in _one_line_err(capsys), command
+    assert table.read_text() == "my notes" and studies[0].read_text() == study_text and _data(out)
+    assert batched.TRACE_COUNT == before  # refused before anything compiled
+    assert main(["export", str(out), "--csv", str(table), "--force"]) == 0
+    assert "dynamic_load [N]" in table.read_text().splitlines()[0]
+    assert not list(tmp_path.glob(".*.tmp")) and not lock_path(table).exists()
+
+
+def test_export_force_on_a_full_disk_keeps_the_old_table(fake_engine, studies, tmp_path, monkeypatch, capsys):
+    out, table = tmp_path / "out.h5", tmp_path / "t.csv"
+    assert _run(studies[0], "-o", out) == 0
+    table.write_text("the old table")
+
+    def full(fd, data):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(files_module.os, "write", full)
+    capsys.readouterr()
+    assert main(["export", str(out), "--csv", str(table), "--force"]) == 2
+    assert "No space left" in _one_line_err(capsys) and table.read_text() == "the old table"
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_file_size_limit_at_the_final_save_is_one_line_and_the_run_resumes(fake_engine, studies, tmp_path, reference_a):
+    """The final save hits RLIMIT_FSIZE (a full disk behaves alike): one line, no HDF5
+    error, no crash; the checkpoint stays and the advised --resume completes the run."""
+    out = tmp_path / "out.h5"
+    limit = ("import os, resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (32_000, 32_000)); "
+             "os.execv(sys.executable, [sys.executable] + sys.argv[1:])")  # the checkpoint fits, the result does not
+    cmd = [sys.executable, "-c", limit, os.path.join(ROOT, "tests", "kill_run.py"), "none", "--fake-engine", "--", "run",
+           str(studies[0]), "-o", str(out), "--no-progress"]
+    limited = subprocess.run(cmd, env={**os.environ, "PYTHONPATH": ROOT}, capture_output=True, text=True, timeout=600)
+    assert limited.returncode == 2, limited.stderr[-2000:]
+    last = limited.stderr.strip().splitlines()[-1]
+    assert last.startswith("dualrotor: error:") and "File too large" in last and "--resume" in last
+    assert "Traceback" not in limited.stderr and "HDF5" not in limited.stderr
+    assert not out.exists() and partial_path(out).exists() and not list(tmp_path.glob(".*.tmp"))
+    assert _run(studies[0], "-o", out, "--resume") == 0 and _same_data(out, reference_a)
+
+
+def test_failed_members_store_nan_not_zero_loads_or_finite_temperatures(studies, tmp_path, monkeypatch):
+    def failing(batch, schedule, config, n_max, threads=None, chunks=1):
+        out = fake_chunk(batch, schedule, config, n_max, threads, chunks)
+        blew = np.asarray(batch.operating.e1) > 3.5e-6  # the members with e1 = 4 and 5 um blow up at the last speed
+        out["status"][blew, :, -1] = int(dj.Status.NONFINITE)
+        return out
+
+    monkeypatch.setattr(executor, "integrate_chunk", failing)
+    out = tmp_path / "out.h5"
+    assert _run(studies[0], "-o", out) == 0
+    ds = dj.load(out)
+    failed = ds.status.values != 0
+    assert failed.any() and not failed.all()
+    for var in ("dynamic_load", "amplitude_lp", "T_r"):
+        assert np.all(np.isnan(ds[var].values[failed])) and np.all(np.isfinite(ds[var].values[~failed])), var
+
+
+# -- Ctrl-C: one line within seconds, in any phase ---------------------------------------------
+def _interrupt(args, *, after_line: str | None = None, delay: float = 0.0, fake: str | None = None):
+    """Start the command, press Ctrl-C (after ``delay`` s, or once stderr shows
+    ``after_line``) and return ``(exit status, stderr)``."""
+    env = {**os.environ, "PYTHONPATH": ROOT, "DUALROTOR_NO_CACHE": "1"}
+    if fake:
+        cmd = [sys.executable, os.path.join(ROOT, "tests", "kill_run.py"), "none", fake, "--", *args]
+    else:
+        cmd = [sys.executable, "-m", "dualrotor_jax", *args]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = []
+    if after_line:
+        for line in proc.stderr:
+            seen.append(line)
+            if after_line in line:
+                break
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)  # the stuck worker would take 600 s
+    return proc.returncode, "".join(seen) + err
+
+
+def test_ctrl_c_while_starting_ends_the_command_in_one_line(tmp_path):
+    status, err = _interrupt(["info", str(tmp_path / "missing.h5")], delay=1.0)
+    assert status in (130, 2) and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_ctrl_c_stops_a_run_whose_worker_thread_is_busy_and_a_rerun_resumes(studies, tmp_path, reference_a):
+    out = tmp_path / "out.h5"
+    status, err = _interrupt(["run", str(studies[0]), "-o", str(out), "--no-progress"], after_line="integrating",
+                             fake="--stuck-engine")
+    assert status == 130 and "Traceback" not in err and "Segmentation" not in err, err
+    assert err.strip().splitlines()[-1].startswith("dualrotor: interrupted"), err
+    assert not out.exists() and not list(tmp_path.glob(".*.tmp"))
+    assert _run(studies[0], "-o", out, "--resume") == 0 and _same_data(out, reference_a)  # nothing breaks the rerun

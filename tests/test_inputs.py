@@ -6,12 +6,14 @@ import glob
 import importlib
 import math
 import pathlib
+import re
 import time
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+import xarray as xr
 
 import dualrotor_jax as dj
 from dualrotor_jax._cli.main import main
@@ -163,7 +165,7 @@ def test_every_shipped_study_passes(path):
 # -- sized before anything is allocated -----------------------------------------------------
 def test_a_billion_speeds_and_a_huge_grid_are_refused_in_milliseconds():
     t0 = time.perf_counter()
-    with pytest.raises(StudyFileError, match=r"\[speeds\]: start, stop and step give 1e\+09 speeds"):
+    with pytest.raises(StudyFileError, match=r"\[speeds\]: .*gives 1e\+09 speeds"):
         parse_study({"speeds": {"start": 1, "stop": 1e9, "step": 1}}, "x.toml")
     grid = {name: list(np.linspace(1e-6, 9e-6, 100)) for name in ("e1", "e2", "delta0")}
     grid["Kb"] = list(np.linspace(1e8, 2e8, 100))  # 10^8 members
@@ -365,3 +367,139 @@ def test_the_study_file_parser_gives_a_study_or_one_clear_error(mutations):
         return
     for (section, key), value in {k: v for k, v in mutations}.items():
         _check_not_coerced(study, section, key, value)
+
+
+# -- hostile but realistic input: one line each, before anything runs ------------------------
+def _refused(capsys, *args) -> str:
+    """Run the command line in this process; it must refuse in one line (exit 2)."""
+    assert main(list(args)) == 2
+    return _one_line(capsys)
+
+
+def _study_file(tmp_path, text: str, name: str = "s.toml") -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize("twice", [{"delta0": 5e-6, "delta_0": 6e-6}, {"delta0": 5e-6, "δ0": 6e-6},
+                                   {"lam": 1.2, "lambda": 1.25}], ids=["symbol", "greek", "alias"])
+def test_a_parameter_given_twice_is_refused_in_python_and_in_study_files(twice, tmp_path, capsys):
+    with pytest.raises(dj.InputError, match="both name the parameter"):
+        dj.default_params(**twice)
+    lines = "".join(f'"{k}" = {v}\n' for k, v in twice.items())
+    assert "both name the parameter" in _refused(capsys, "run", _study_file(tmp_path, f"[params]\n{lines}"), "-o",
+                                                  str(tmp_path / "x.h5"))
+    first = next(iter(twice))  # fixed in [params] and varied in [grid]: which one is meant?
+    both = f"[params]\n{first} = {twice[first]}\n[grid]\n{first} = [{twice[first]}, {2 * twice[first]}]\n"
+    assert "also varied in [grid]" in _refused(capsys, "run", _study_file(tmp_path, both), "-o", str(tmp_path / "x.h5"))
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_an_empty_study_file_is_refused_not_run_as_the_default_study(tmp_path, capsys):
+    for text in ("", "# only a comment\n"):
+        assert "empty study file" in _refused(capsys, "run", _study_file(tmp_path, text), "-o", str(tmp_path / "x.h5"))
+
+
+@pytest.mark.parametrize("text", ["[params]\nNb = 24.0\n", "[grid]\nNb = [16.0, 24.0]\n"], ids=["params", "grid"])
+def test_a_count_in_a_study_file_is_an_integer(text, tmp_path, capsys):
+    assert "whole number" in _refused(capsys, "run", _study_file(tmp_path, text), "-o", str(tmp_path / "x.h5"))
+
+
+def test_a_zip_axis_may_repeat_a_value_but_a_point_is_listed_once():
+    """Zip points pair the lists: delta0 = [5, 5] with e1 = [3, 4] are two points;
+    only a repeated pair is ambiguous (two equal points). A product axis lists
+    distinct values (two would label the same grid line)."""
+    study = dj.define_study({"delta0": ["5 um", "5 um"], "e1": ["3 um", "4 um"]}, SPEEDS, mode="zip")
+    assert plan_study(study).n_members == 2
+    with pytest.raises(dj.InputError, match="zip points 0 and 1 are the same point"):
+        dj.define_study({"delta0": ["5 um", "5 um"], "e1": ["3 um", "3 um"]}, SPEEDS, mode="zip")
+    with pytest.raises(StudyFileError, match="duplicate value 5e-06 m"):
+        parse_study({"grid": {"delta0": ["5 um", "5 um"]}}, "x.toml")
+
+
+def test_speeds_have_physical_bounds_and_the_opt_out():
+    for speeds in ([600.0, 2e4], [0.5, 600.0]):
+        with pytest.raises(dj.InputError, match=r"outside the physical bounds 1 to 10000 rad/s .*allow_out_of_bounds"):
+            check_speeds(speeds)
+        with pytest.raises(dj.InputError, match="physical bounds"):
+            dj.define_study({}, speeds)
+    np.testing.assert_array_equal(check_speeds([600.0, 2e4], allow_out_of_bounds=True), [600.0, 2e4])
+    assert dj.define_study({}, [600.0, 2e4], allow_out_of_bounds=True).speeds[-1] == 2e4
+    opted = parse_study({"study": {"allow_out_of_bounds": True}, "speeds": {"values": [600, 20000]}}, "x.toml")
+    assert opted.speeds[-1] == 2e4
+
+
+@pytest.mark.parametrize("speeds, match", [
+    ("700:600:10", "below START"), ("nan:700:10", "finite"), ("600:1e308:1", "1e\\+308 speeds"),
+    ("600:610:100", "larger than the range"), ("600:700:0", "must be > 0"), ("20000:20100:10", "physical bounds")])
+def test_bad_speed_ranges_get_one_clear_line(speeds, match, tmp_path, capsys):
+    err = _refused(capsys, "run", "--speeds", speeds, "-o", str(tmp_path / "x.h5"))
+    assert re.search(match, err) and "got shape" not in err, err
+    assert not list(tmp_path.iterdir())
+
+
+def _sweep_file(path) -> str:
+    """A result file shaped as a sweep over 600-700 rad/s by 10 (no engine run)."""
+    speeds = np.arange(600.0, 701.0, 10.0)
+    ds = xr.Dataset({"dynamic_load": (("direction", "speed"), np.full((2, speeds.size), 50.0), {"units": "N"})},
+                    coords={"direction": ["up", "down"], "speed": ("speed", speeds, {"units": "rad/s"})})
+    return str(dj.save(ds, path))
+
+
+@pytest.mark.parametrize("resolution, match", [("1e-9", "fine speeds"), ("1e-6", "fine speeds"),
+                                               ("100", "not finer than the grid"), ("1e308", "not finer than the grid")])
+def test_a_refinement_resolution_is_checked_against_the_grid_before_anything_runs(resolution, match, tmp_path, capsys):
+    study = _study_file(tmp_path, '[speeds]\nstart = 600\nstop = 700\nstep = 10\n')
+    before = batched.TRACE_COUNT
+    assert match in _refused(capsys, "run", study, "--refine-jumps", resolution, "-o", str(tmp_path / "x.h5"))
+    assert not (tmp_path / "x.h5").exists() and not (tmp_path / "x.h5.partial").exists()  # the study did not run
+    assert match in _refused(capsys, "info", _sweep_file(tmp_path / "r.h5"), "--refine-jumps", resolution)
+    in_file = _study_file(tmp_path, f'[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = {resolution}\n')
+    assert match in _refused(capsys, "run", in_file, "-o", str(tmp_path / "x.h5"))
+    assert batched.TRACE_COUNT == before
+
+
+def test_the_recorded_window_of_a_point_is_checked_against_memory(capsys):
+    before = batched.TRACE_COUNT
+    err = _refused(capsys, "point", "--speed", "675", "--revolutions", "100000000")
+    assert "GB of memory" in err and "fewer revolutions" in err
+    assert batched.TRACE_COUNT == before
+
+
+@pytest.mark.parametrize("option", [{"overwrite": "false"}, {"overwrite": "no"}, {"resume": "no"}, {"resume": 1},
+                                    {"threads": True}, {"threads": 1.5}, {"threads": "2"}, {"threads": 0}])
+def test_run_study_options_are_booleans_and_whole_numbers(option, tmp_path):
+    old = tmp_path / "old.h5"
+    old.write_bytes(b"another result")
+    with pytest.raises(dj.InputError, match=rf"{next(iter(option))} = "):
+        dj.run_study({}, SPEEDS, output=old, **option)
+    assert old.read_bytes() == b"another result"
+
+
+@pytest.mark.parametrize("address", ["not a url", "localhost", "tcp://", "tcp://host:notaport"])
+def test_a_bad_scheduler_address_is_one_line(address, tmp_path, capsys):
+    assert "--scheduler" in _refused(capsys, "run", "--scheduler", address, "-o", str(tmp_path / "x.h5"))
+
+
+def test_messages_print_plain_numbers_and_units():
+    messages = []
+    for call in (lambda: dj.default_params(f_v=100.0), lambda: dj.default_params(Pr_air=np.float64(50.0)),
+                 lambda: check_speeds([np.float64(700.0), np.float64(600.0)]), lambda: check_speeds([700.0, -1.0])):
+        with pytest.raises(dj.InputError) as info:
+            call()
+        messages.append(str(info.value))
+    assert not any("np." in m or "float64" in m for m in messages), messages
+    assert "= 100:" in messages[0] and " 1 (" not in messages[0]  # a dimensionless value carries no unit "1"
+
+
+def test_an_empty_home_never_puts_the_cache_at_the_root(monkeypatch):
+    from dualrotor_jax._engine.cache import default_cache_dir
+
+    for home in ("", "/", "relative/dir"):
+        monkeypatch.setenv("HOME", home)
+        monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+        path = default_cache_dir()
+        assert path.is_absolute() and path.parts[1] != ".cache" and "relative" not in str(path), path
+    monkeypatch.setenv("XDG_CACHE_HOME", "")
+    assert default_cache_dir().is_absolute()

@@ -115,13 +115,15 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
     """Assemble the dataset of a sweep from the compiled program's outputs."""
     dims = ("member", "direction", "speed")
     data_vars = {}
+    failed = np.asarray(out["status"]) != 0  # no number of a failed point is a response: NaN, not 0 N
     for name in ("amplitude_lp", "amplitude_hp", "dynamic_load", "mean_force_x", "mean_force_y", "stressed_rollers", "window_variation"):
-        data_vars[name] = (dims, out[name].astype(np.float64))
+        data_vars[name] = (dims, np.where(failed, np.nan, out[name].astype(np.float64)))
     data_vars["status"] = (dims, out["status"].astype(np.int32))
     orders = tracked_orders(config.orders)
     for name in ORDER_VARIABLES:
         if name in out:  # (member, direction, speed, order) -> order before direction
-            data_vars[name] = (("member", "order", "direction", "speed"), np.moveaxis(out[name], -1, 1).astype(np.float64))
+            values = np.moveaxis(out[name], -1, 1).astype(np.float64)
+            data_vars[name] = (("member", "order", "direction", "speed"), np.where(failed[:, None], np.nan, values))
     steps = out["num_steps"].astype(np.int64)
     n = batch.batch_shape[0]
     # each member's own windows, (speeds, members) -> (members, speeds)
