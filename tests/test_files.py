@@ -448,7 +448,7 @@ def test_info_export_and_plot_handle_the_tools_campbell_and_point_files(tmp_path
     tables the Campbell diagram and refuses the point in one line; no traceback."""
     camp, point = tmp_path / "c.h5", tmp_path / "p.h5"
     assert main(["campbell", "--speeds", "0:600:300", "--bearing", "open", "-o", str(camp)]) == 0
-    assert main(["point", "--speed", "600", "--speeds", "600:610:10", "--revolutions", "6", "-o", str(point)]) in (0, 1)
+    assert main(["point", "--speed", "600", "--speeds", "600:610:10", "--revolutions", "15", "-o", str(point)]) in (0, 1)
     capsys.readouterr()
     for path, kind in ((camp, "Campbell"), (point, "operating-point")):
         assert main(["info", str(path)]) == 0 and kind in capsys.readouterr().out

@@ -106,7 +106,7 @@ def run_export(args) -> int:
     out = check_new_output(target, force=args.force, inputs=[args.file])
     result = load(args.file)
     kind = result_kind(result)
-    if kind not in ("sweep", "study", "campbell"):
+    if kind == "point":
         raise InputError(f"{args.file}: an operating point holds signals over time, frequency and lines, not one "
                          "table; open it with dualrotor_jax.load (xarray) instead.")
     frame = result_frame(result)

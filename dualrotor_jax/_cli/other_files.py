@@ -1,5 +1,5 @@
-"""``info`` and ``plot`` of the files that are not sweeps or studies: an operating
-point (``dualrotor point -o``) and a Campbell diagram (``dualrotor campbell -o``).
+"""``info`` and ``plot`` of the files that are not sweeps or studies: a jump table, an
+operating point (``dualrotor point -o``) and a Campbell diagram (``dualrotor campbell -o``).
 
 ``info`` prints what ``point`` and ``campbell`` print when they run; ``plot`` draws
 their figures. The options of sweeps and studies (``--var``, ``--map``, ``--bode``,
@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import pathlib
 
+import xarray as xr
+
 from .._analysis.campbell import critical_speeds
+from .._analysis.jump_report import format_jump_frame, jump_frame
 from .._plot.campbell import plot_campbell
 from .._plot.operating_point import save_point_figures
 from .campbell import critical_table
@@ -23,12 +26,14 @@ __all__ = ["KINDS", "other_summary", "plot_other"]
 KINDS = {
     "sweep": "a sweep or study file",
     "study": "a one-at-a-time study file",
+    "jumps": "a jump table (dualrotor_jax.find_jumps / refine_jumps, saved)",
     "point": "an operating-point file (dualrotor point -o)",
     "campbell": "a Campbell-diagram file (dualrotor campbell -o)",
     None: "this file",
 }
 
 _FIGURES = {
+    "jumps": "nothing (plot the study's file: dualrotor plot STUDY.h5 --map omega_up --x ... --y ...)",
     "point": "the time histories, orbits, Poincare sections, spectra and forces of each branch",
     "campbell": "the Campbell diagram (natural frequencies against LP speed, with the excitation lines)",
 }
@@ -38,6 +43,12 @@ def other_summary(result, kind: str) -> list[str]:
     """The lines ``info`` prints for an operating point or a Campbell diagram."""
     if kind == "point":
         return [f"{KINDS[kind]}; `dualrotor plot FILE` draws {_FIGURES[kind]}", *point_summary(result).splitlines()]
+    if kind == "jumps":
+        tables = [(n.name, n.to_dataset()) for n in result.children.values()] if isinstance(result, xr.DataTree) else [("", result)]
+        lines = [KINDS[kind]]
+        for name, ds in tables:
+            lines += [f"[{name}]"] * bool(name) + format_jump_frame(jump_frame(ds, skip_empty=True)).splitlines()
+        return lines
     s = result.speed.values
     head = (f"{KINDS[kind]}, {s.size} speeds {s[0]:g}..{s[-1]:g} rad/s: {result.attrs.get('bearing_note', '')}; "
             f"`dualrotor plot FILE` draws {_FIGURES[kind]}")
@@ -51,6 +62,8 @@ def plot_other(result, kind: str, args) -> list:
     if asked:
         raise ValueError(f"{args.file} is {KINDS[kind]}: {', '.join(asked)} apply to sweeps and studies; "
                          f"`dualrotor plot {args.file} [-o DIR]` draws {_FIGURES[kind]}.")
+    if kind == "jumps":
+        raise ValueError(f"{args.file} is {KINDS[kind]}: it draws {_FIGURES[kind]}.")
     outdir = pathlib.Path(args.output or ".")
     if kind == "point":
         return save_point_figures(result, outdir)

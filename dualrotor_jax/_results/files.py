@@ -110,14 +110,17 @@ def check_output_path(path, *, side_files: bool = False) -> pathlib.Path:
 
 def result_kind(result) -> str | None:
     """What a result holds: ``"study"`` (a DataTree of one-at-a-time views),
-    ``"sweep"`` (a sweep or a study: ``direction`` and ``speed`` dims), ``"point"``
-    (an operating point), ``"campbell"`` (a Campbell diagram); None for anything else."""
+    ``"sweep"`` (a sweep or a study: ``direction`` and ``speed`` dims), ``"jumps"``
+    (the jump table of :func:`~dualrotor_jax.find_jumps` or
+    :func:`~dualrotor_jax.refine_jumps`, or a DataTree of them), ``"point"`` (an
+    operating point), ``"campbell"`` (a Campbell diagram); None for anything else."""
     if isinstance(result, xr.DataTree):
-        nodes = [n for n in result.subtree if n.has_data]
-        ok = nodes and all(result_kind(n.to_dataset()) == "sweep" for n in nodes)
-        return "study" if ok else None
+        kinds = {result_kind(n.to_dataset()) for n in result.subtree if n.has_data}
+        return {"sweep": "study", "jumps": "jumps"}.get(kinds.pop()) if len(kinds) == 1 else None
     if not isinstance(result, xr.Dataset):
         return None
+    if {"omega_up", "omega_down"} <= set(result.data_vars) and "region" in result.dims:
+        return "jumps"
     if "response_type" in result.data_vars:
         return "point"
     if "natural_frequency" in result.data_vars and "mode" in result.dims:
@@ -176,8 +179,8 @@ def write_atomically(dest: pathlib.Path, data: bytes, check=None) -> pathlib.Pat
 
 
 def save(result, path) -> pathlib.Path:
-    """Write a sweep/study ``Dataset`` (or a ``DataTree`` of them), an operating point
-    or a Campbell diagram to HDF5, atomically (:func:`write_atomically`).
+    """Write a sweep/study ``Dataset`` (or a ``DataTree`` of them), a jump table, an
+    operating point or a Campbell diagram to HDF5, atomically (:func:`write_atomically`).
 
     Variables are compressed (zlib, shuffle) and checksummed (fletcher32); the
     CF-1.10 attributes (:mod:`~dualrotor_jax._results.cf`) are brought up to date with
@@ -189,8 +192,8 @@ def save(result, path) -> pathlib.Path:
     if not isinstance(result, (xr.Dataset, xr.DataTree)):
         raise TypeError(f"save: expected an xarray Dataset or DataTree, got {type(result).__name__}.")
     if result_kind(result) is None:
-        raise InputError("save: not a dualrotor-jax result (a sweep, a study, an operating point or a Campbell "
-                         "diagram); write other data with xarray's to_netcdf.")
+        raise InputError("save: not a dualrotor-jax result (a sweep, a study, a jump table, an operating point or a "
+                         "Campbell diagram); write other data with xarray's to_netcdf.")
     dest = check_output_path(path)
     write_atomically(dest, _netcdf_bytes(result), check=load)  # read back whole: checksums and digest
     LOG.info("wrote %s (%.1f MB)", dest, dest.stat().st_size / 1e6)
@@ -233,7 +236,7 @@ def _open(p: pathlib.Path, groups: bool):
 
 def load(path, *, verify: bool = True) -> xr.Dataset | xr.DataTree:
     """Read a result written by :func:`save`: a ``Dataset``, or a ``DataTree`` for a
-    one-at-a-time study, an operating point or a Campbell diagram. Refuses missing,
+    one-at-a-time study, a jump table, an operating point or a Campbell diagram. Refuses missing,
     empty, truncated and foreign files (other HDF5, or no result of this package),
     and, with ``verify`` (the default), files whose SHA-256 is missing or does not
     match their data (damaged or edited); ``verify=False`` reads them for
@@ -270,7 +273,7 @@ def load(path, *, verify: bool = True) -> xr.Dataset | xr.DataTree:
         raise ResultFileError(f"{str(p)!r}: cannot be read as a dualrotor-jax result (damaged?): {' '.join(str(exc).split())}") from None
     if result_kind(result) is None:
         raise ResultFileError(f"{str(p)!r}: carries the dualrotor-jax schema but holds no result of it (no sweep, "
-                              "study, operating point or Campbell diagram); open it with xarray.")
+                              "study, jump table, operating point or Campbell diagram); open it with xarray.")
     verified = verify_digest(result) if verify else True
     if verified is None:
         raise ResultFileError(
