@@ -28,7 +28,8 @@ from .._params.errors import InputError
 from .._version import __version__
 from .integrity import bytes_digest
 
-__all__ = ["Checkpoint", "CheckpointError", "PARTIAL_SCHEMA", "PARTIAL_MAGIC", "partial_path", "read_partial", "fsync_folder"]
+__all__ = ["Checkpoint", "CheckpointError", "PARTIAL_SCHEMA", "PARTIAL_MAGIC", "partial_path", "read_partial", "fsync_folder",
+           "write_whole"]
 
 #: Schema of the HDF5 partial files earlier versions left at the output path.
 PARTIAL_SCHEMA = "dualrotor-jax/partial/1"
@@ -53,6 +54,19 @@ def fsync_folder(folder) -> None:
     """Make a rename or an unlink in ``folder`` durable."""
     fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def write_whole(path, data: bytes, flags: int) -> None:
+    """Open ``path`` with ``flags`` (never through a link), write all of ``data``,
+    fsync and close it."""
+    fd = os.open(path, flags | os.O_WRONLY | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view) :]
         os.fsync(fd)
     finally:
         os.close(fd)
@@ -173,12 +187,7 @@ class Checkpoint:
         """A new, empty checkpoint replacing any old one (atomically)."""
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         tmp.unlink(missing_ok=True)
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
-        try:
-            os.write(fd, _header(self.digest, self.n_chunks, self.definition))
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        write_whole(tmp, _header(self.digest, self.n_chunks, self.definition), os.O_CREAT | os.O_EXCL)
         os.replace(tmp, self.path)
         fsync_folder(self.path.parent)
         return self
@@ -224,14 +233,7 @@ class Checkpoint:
                 self._append(_record(i, done))
 
     def _append(self, record: bytes) -> None:
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_NOFOLLOW | os.O_CLOEXEC)
-        try:
-            view = memoryview(record)
-            while view:
-                view = view[os.write(fd, view) :]
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        write_whole(self.path, record, os.O_APPEND)
 
     def remove(self) -> None:
         """Delete the side file (once the final result is in place)."""

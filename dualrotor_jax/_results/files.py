@@ -27,7 +27,7 @@ import xarray as xr
 from .._params.errors import InputError
 from .._version import __version__
 from .cf import with_conventions
-from .checkpoint import PARTIAL_MAGIC, PARTIAL_SCHEMA, fsync_folder
+from .checkpoint import PARTIAL_MAGIC, PARTIAL_SCHEMA, fsync_folder, write_whole
 from .integrity import DIGEST_ATTR, result_digest, verify_digest
 
 __all__ = ["save", "load", "SCHEMA", "ResultFileError", "check_output_path", "result_attrs", "result_kind",
@@ -155,14 +155,7 @@ def write_atomically(dest: pathlib.Path, data: bytes, check=None) -> pathlib.Pat
     a file-size limit is one :class:`ResultFileError` line, ``dest`` untouched."""
     tmp = dest.with_name(f".{dest.name}.{secrets.token_hex(4)}.tmp")
     try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
-        try:
-            view = memoryview(data)
-            while view:
-                view = view[os.write(fd, view):]
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        write_whole(tmp, data, os.O_CREAT | os.O_EXCL)
         if check is not None:
             check(tmp)
         os.replace(tmp, dest)
