@@ -2,6 +2,7 @@
 never integrate again; chunking is invisible; files round-trip exactly."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -138,13 +139,14 @@ def test_save_load_round_trip_is_identical(product_study, tmp_path):
 def test_failed_write_leaves_no_partial_file(product_study, tmp_path, monkeypatch):
     target = tmp_path / "out.h5"
 
-    def broken(self, path, *args, **kwargs):
-        with open(path, "wb") as f:
-            f.write(b"\x89HDF half a file")
-        raise OSError("disk full")
+    real_write = os.write
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
-    with pytest.raises(OSError, match="disk full"):
+    def broken(fd, data):  # half the file written, then the disk is full
+        real_write(fd, bytes(data)[: len(data) // 2])
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "write", broken)
+    with pytest.raises(OSError, match="No space left on device"):
         dj.save(product_study, target)
     assert list(tmp_path.iterdir()) == []
 

@@ -31,7 +31,7 @@ from .checkpoint import PARTIAL_MAGIC, PARTIAL_SCHEMA, fsync_folder, write_whole
 from .integrity import DIGEST_ATTR, result_digest, verify_digest
 
 __all__ = ["save", "load", "SCHEMA", "ResultFileError", "check_output_path", "result_attrs", "result_kind",
-           "write_atomically", "remove_leftovers"]
+           "write_atomically", "remove_leftovers", "WriteError"]
 
 #: Version of the layout of result files (attrs, dims, variable names).
 SCHEMA = "dualrotor-jax/1"
@@ -42,6 +42,14 @@ LOG = logging.getLogger(__name__)
 
 class ResultFileError(InputError):
     """A file is not a readable, intact dualrotor-jax result."""
+
+
+class WriteError(OSError):
+    """A file could not be written (a full disk, a file-size limit); its destination
+    is untouched. ``str()`` is one line naming the file and the cause."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
 
 
 def _encoding(ds: xr.Dataset) -> dict:
@@ -152,7 +160,7 @@ def write_atomically(dest: pathlib.Path, data: bytes, check=None) -> pathlib.Pat
     """Write ``data`` to a temporary file beside ``dest`` (the umask decides its mode),
     fsync it, ``check(tmp)`` it, rename it over ``dest`` and fsync the folder: ``dest``
     holds its previous content or ``data``, whenever the process dies. A full disk or
-    a file-size limit is one :class:`ResultFileError` line, ``dest`` untouched."""
+    a file-size limit is one :class:`WriteError` line, ``dest`` untouched."""
     tmp = dest.with_name(f".{dest.name}.{secrets.token_hex(4)}.tmp")
     try:
         write_whole(tmp, data, os.O_CREAT | os.O_EXCL)
@@ -163,8 +171,8 @@ def write_atomically(dest: pathlib.Path, data: bytes, check=None) -> pathlib.Pat
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         kept = "its previous content is untouched" if dest.exists() else "nothing was written"
-        raise ResultFileError(f"{dest}: could not be written ({exc.strerror or exc}; a full disk or a file-size "
-                              f"limit?); {kept}.") from None
+        raise WriteError(exc.errno, f"{dest}: could not be written ({exc.strerror or exc}; a full disk or a "
+                         f"file-size limit?); {kept}.") from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -33,7 +33,9 @@ import numpy as np
 from .._params.errors import InputError
 from .._params.limits import check_count
 from .._results.checkpoint import Checkpoint, CheckpointError, partial_path
-from .._results.files import SCHEMA, ResultFileError, check_output_path, load, remove_leftovers, result_attrs, save
+from .._results.files import (
+    SCHEMA, ResultFileError, WriteError, check_output_path, load, remove_leftovers, result_attrs, save,
+)
 from .._results.lock import OutputLock
 from .._results.output_file import check_not_an_input
 from .definition import StudyDefinition
@@ -184,11 +186,11 @@ class StudyOutput:
         refusal says how to complete the run."""
         try:
             save(result, self.output)
-        except ResultFileError as exc:
+        except WriteError as exc:
             if self.checkpoint is None or not self.partial.exists():
                 raise
-            raise ResultFileError(f"{exc} The finished chunks are kept in {self.partial.name}: make room, then run "
-                                  f"again with {self.rerun_flags()} to complete it without recomputing them.") from None
+            raise WriteError(exc.errno, f"{exc} The finished chunks are kept in {self.partial.name}: make room, then "
+                             f"run again with {self.rerun_flags()} to complete it without recomputing them.") from None
         if self.checkpoint is not None:
             self.checkpoint.remove()
 
