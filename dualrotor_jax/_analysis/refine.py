@@ -29,6 +29,7 @@ from .._engine.schedule import WINDOWS, make_schedule
 from .._params.batch import stack_params, unstack_params
 from .._params.errors import InputError
 from .._params.groups import default_params
+from .._params.limits import check_refinement
 from .._params.units import angular_speed
 from .jumps import _composite, _curves, _steps, find_jumps
 
@@ -228,6 +229,7 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
 
 def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> dict:
     """The coarse jumps of one dataset and a job per jump (its fine speeds, start state)."""
+    check_refinement(resolution, ds["speed"].values, "refine_jumps: resolution")  # before anything is allocated
     config = SweepConfig.from_dict(json.loads(ds.attrs["solver"])) if config is None else config
     jump_speed = jump_options.get("jump_speed", "midpoint")
     coarse = find_jumps(ds, var, **jump_options)
