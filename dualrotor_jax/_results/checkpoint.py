@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 import os
 import pathlib
 
@@ -27,13 +28,16 @@ from .._params.errors import InputError
 from .._version import __version__
 from .integrity import bytes_digest
 
-__all__ = ["Checkpoint", "CheckpointError", "PARTIAL_SCHEMA", "PARTIAL_MAGIC", "partial_path", "read_partial", "fsync_folder"]
+__all__ = ["Checkpoint", "CheckpointError", "PARTIAL_SCHEMA", "PARTIAL_MAGIC", "partial_path", "read_partial", "fsync_folder",
+           "write_whole"]
 
 #: Schema of the HDF5 partial files earlier versions left at the output path.
 PARTIAL_SCHEMA = "dualrotor-jax/partial/1"
 #: First line of a checkpoint side file.
 PARTIAL_MAGIC = b"dualrotor-jax checkpoint/2\n"
 _RECORD = b"chunk "
+
+LOG = logging.getLogger(__name__)
 
 
 class CheckpointError(InputError):
@@ -50,6 +54,19 @@ def fsync_folder(folder) -> None:
     """Make a rename or an unlink in ``folder`` durable."""
     fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def write_whole(path, data: bytes, flags: int) -> None:
+    """Open ``path`` with ``flags`` (never through a link), write all of ``data``,
+    fsync and close it."""
+    fd = os.open(path, flags | os.O_WRONLY | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view) :]
         os.fsync(fd)
     finally:
         os.close(fd)
@@ -163,16 +180,14 @@ class Checkpoint:
         self.lengths = lengths
         self.chunks: dict[int, dict] = {}
         self.damaged: list[int] = []
+        #: every chunk this checkpoint holds (resumed or written), to rebuild it if deleted
+        self.written: dict[int, dict] = {}
 
     def start(self) -> Checkpoint:
         """A new, empty checkpoint replacing any old one (atomically)."""
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
-        try:
-            os.write(fd, _header(self.digest, self.n_chunks, self.definition))
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        tmp.unlink(missing_ok=True)
+        write_whole(tmp, _header(self.digest, self.n_chunks, self.definition), os.O_CREAT | os.O_EXCL)
         os.replace(tmp, self.path)
         fsync_folder(self.path.parent)
         return self
@@ -195,6 +210,7 @@ class Checkpoint:
         if int(header.get("n_chunks", -1)) != self.n_chunks:
             raise CheckpointError(f"{self.path}: chunk count differs ({header.get('n_chunks')} != {self.n_chunks}); refusing to resume.")
         self.chunks, self.damaged = log["chunks"], log["damaged"]
+        self.written = dict(self.chunks)
         if log["end"] < log["size"]:  # a torn last record: cut it off before appending
             os.truncate(self.path, log["end"])
         return self
@@ -203,16 +219,21 @@ class Checkpoint:
         return self.chunks.get(index)
 
     def write(self, index: int, arrays: dict) -> None:
-        """Append a finished chunk (one record, fsynced); earlier records are untouched."""
-        record = _record(index, arrays)
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        """Append a finished chunk (one record, fsynced); earlier records are untouched.
+        A side file deleted meanwhile is written again whole (header and every chunk
+        so far): no finished chunk is lost."""
+        self.written[index] = arrays
         try:
-            view = memoryview(record)
-            while view:
-                view = view[os.write(fd, view) :]
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+            self._append(_record(index, arrays))
+        except FileNotFoundError:
+            LOG.warning("%s was deleted during the run: writing it again with the %d finished chunk(s).",
+                        self.path, len(self.written))
+            self.start()
+            for i, done in sorted(self.written.items()):
+                self._append(_record(i, done))
+
+    def _append(self, record: bytes) -> None:
+        write_whole(self.path, record, os.O_APPEND)
 
     def remove(self) -> None:
         """Delete the side file (once the final result is in place)."""
