@@ -1,9 +1,10 @@
-"""Warm starts: the command line keeps the compiled programs in a per-user cache
-(``$XDG_CACHE_HOME/dualrotor-jax/jax``), so that a second run of the same study shape
-loads them instead of compiling; ``--no-cache`` and ``DUALROTOR_NO_CACHE=1`` opt out;
-the library leaves JAX's settings alone unless asked."""
+"""Warm starts: the package's programs are compiled through a per-user cache
+(``$XDG_CACHE_HOME/dualrotor-jax/jax``, or the user's own JAX cache), from Python and
+the command line, so that a second process running the same shape loads them
+instead of compiling; ``--no-cache`` and ``DUALROTOR_NO_CACHE=1`` opt out; the
+user's JAX settings are the same after a call as before."""
 
-import contextlib
+import json
 import os
 import pathlib
 import subprocess
@@ -12,8 +13,7 @@ import sys
 import jax
 
 from dualrotor_jax._cli.main import _cache_for, build_parser
-from dualrotor_jax._engine import progress as engine_progress
-from dualrotor_jax._engine.cache import compilation_cache, default_cache_dir
+from dualrotor_jax._engine.cache import compilation_cache, default_cache_dir, package_cache
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -62,28 +62,97 @@ def test_second_run_loads_the_sweep_from_the_cache(tmp_path):
     assert sorted(p.name for p in (folder / "traces").iterdir()) == traces  # nor traced
 
 
-def test_opting_out(monkeypatch):
+#: A 4-speed sweep from Python, JAX's compiler log on stderr; prints the JAX cache
+#: settings before and after the call. ``argv[1]``: a JAX cache of the user's own.
+_PYTHON_SWEEP = """
+import json, logging, sys
+logging.basicConfig()
+logging.getLogger("jax._src.compiler").setLevel(logging.DEBUG)
+import jax
+if len(sys.argv) > 1:
+    jax.config.update("jax_compilation_cache_dir", sys.argv[1])
+import dualrotor_jax as dj
+keys = ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs",
+        "jax_persistent_cache_min_entry_size_bytes", "jax_enable_x64")
+before = {k: getattr(jax.config, k) for k in keys}
+ds = dj.sweep(dj.default_params(), [600.0, 620.0, 640.0, 660.0], thermal=False,
+              config=dj.SweepConfig(settle_time=0.002, record_revolutions=2))
+print(json.dumps({"before": before, "after": {k: getattr(jax.config, k) for k in keys},
+                  "dynamic_load": ds["dynamic_load"].values.tolist()}))
+"""
+
+
+def _python(home, *argv):
+    env = {k: v for k, v in os.environ.items() if k != "DUALROTOR_NO_CACHE"}
+    env.update(XDG_CACHE_HOME=str(home), PYTHONPATH=str(ROOT))
+    run = subprocess.run([sys.executable, "-c", _PYTHON_SWEEP, *map(str, argv)], capture_output=True, text=True,
+                         timeout=600, env=env)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return json.loads(run.stdout.strip().splitlines()[-1]), run.stderr
+
+
+def test_a_second_python_process_loads_the_sweep_from_the_cache(tmp_path):
+    """From Python, without asking: the first process compiles into the package's
+    folder, a second one (the user's own JAX cache, that folder) loads
+    every program of the sweep from it (the same folder, named as the user's own JAX
+    cache: JAX's keys name the folder), writes nothing new and touches no other
+    folder; neither process sees its JAX settings changed by the call."""
+    home = tmp_path / "home"
+    cold, cold_log = _python(home)
+    folder = home / "dualrotor-jax" / "jax"
+    for program in PROGRAMS:
+        assert any(p.name.startswith(program + "-") for p in folder.iterdir()), program
+        assert f"Persistent compilation cache hit for '{program}'" not in cold_log
+    own = folder
+    written = sorted(p.name for p in own.rglob("*"))
+    elsewhere = tmp_path / "elsewhere"
+    warm, warm_log = _python(elsewhere, own)
+    for program in PROGRAMS:
+        assert f"Persistent compilation cache hit for '{program}'" in warm_log, warm_log[-3000:]
+    assert sorted(p.name for p in own.rglob("*")) == written  # nothing compiled or traced anew
+    assert not (elsewhere / "dualrotor-jax").exists()  # the user's cache, not the package's folder
+    assert warm["dynamic_load"] == cold["dynamic_load"]
+    for run in (cold, warm):
+        assert run["after"] == run["before"]
+    assert cold["before"]["jax_compilation_cache_dir"] is None and warm["before"]["jax_compilation_cache_dir"] == str(own)
+
+
+def test_opting_out(tmp_path, monkeypatch):
     """``--no-cache`` or ``DUALROTOR_NO_CACHE=1`` (anything but empty or 0): no cache."""
     parse = build_parser().parse_args
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+
+    def cached(argv):
+        with _cache_for(parse(argv)), package_cache() as folder:
+            return folder is not None
+
     monkeypatch.delenv("DUALROTOR_NO_CACHE", raising=False)
-    assert isinstance(_cache_for(parse(["run", "--no-cache"])), contextlib.nullcontext)
-    assert not isinstance(_cache_for(parse(["run"])), contextlib.nullcontext)
+    assert not cached(["run", "--no-cache"]) and cached(["run"])
+    assert "DUALROTOR_NO_CACHE" not in os.environ  # the command's opt-out undone
     for value, off in (("1", True), ("yes", True), ("0", False), ("", False)):
         monkeypatch.setenv("DUALROTOR_NO_CACHE", value)
-        assert isinstance(_cache_for(parse(["point", "--speed", "500"])), contextlib.nullcontext) is off, value
+        assert cached(["point", "--speed", "500"]) is not off, value
 
 
-def test_the_library_leaves_jax_settings_alone(tmp_path, monkeypatch):
-    """Importing and running the package sets no cache; the command line's cache is
-    undone when the command ends; with the cache on, progress bars run the cacheable
-    program (no per-speed callback) and advance per chunk."""
+def test_the_package_cache_is_scoped(tmp_path, monkeypatch):
+    """The package's cache is JAX's only inside :func:`package_cache`; the user's own
+    directory wins; ``DUALROTOR_NO_CACHE=1`` turns it off; the command line's cache
+    is undone when the command ends."""
     assert jax.config.jax_compilation_cache_dir is None
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("DUALROTOR_NO_CACHE")
     assert default_cache_dir() == tmp_path / "dualrotor-jax" / "jax"
-    with engine_progress.reporting(engine_progress.Reporter()):
-        assert engine_progress.reports_wanted()
-        with compilation_cache() as folder:
-            assert folder == default_cache_dir() and folder.is_dir()
-            assert jax.config.jax_compilation_cache_dir == str(folder)
-            assert not engine_progress.reports_wanted()
+    min_time = jax.config.jax_persistent_cache_min_compile_time_secs
+    with package_cache() as folder:
+        assert folder == default_cache_dir() and folder.is_dir()
+        assert jax.config.jax_compilation_cache_dir == str(folder)
     assert jax.config.jax_compilation_cache_dir is None
+    assert jax.config.jax_persistent_cache_min_compile_time_secs == min_time
+    with compilation_cache(tmp_path / "theirs") as theirs:
+        with package_cache() as folder:
+            assert folder == theirs
+        assert jax.config.jax_compilation_cache_dir == str(theirs)
+    assert jax.config.jax_compilation_cache_dir is None
+    monkeypatch.setenv("DUALROTOR_NO_CACHE", "1")
+    with package_cache() as folder:
+        assert folder is None and jax.config.jax_compilation_cache_dir is None

@@ -8,17 +8,25 @@ import numpy as np
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax._engine import batched, branches, traces
+from dualrotor_jax._engine import branches, programs, traces
 from dualrotor_jax._engine.cache import compilation_cache
 
 SPEEDS = np.array([600.0, 640.0])
 CONFIG = dj.SweepConfig(settle_time=0.002, record_revolutions=2)
 
 
-def _fresh_process(monkeypatch):
-    """As a new process would start: no compiled program held in memory."""
-    monkeypatch.setattr(batched, "_COMPILED", {})
-    monkeypatch.setattr(branches, "_COMPILED", {})
+@pytest.fixture(autouse=True)
+def _cache_allowed(monkeypatch, tmp_path):
+    monkeypatch.delenv("DUALROTOR_NO_CACHE", raising=False)  # the suite's opt-out (conftest.py)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "home"))
+
+
+def _fresh_process(monkeypatch) -> programs.ProgramRegistry:
+    """As a new process would start: no compiled program held in memory (a fresh
+    registry, returned: its ``stats`` say what it compiled and how)."""
+    registry = programs.ProgramRegistry()
+    monkeypatch.setattr(programs, "PROGRAMS", registry)
+    return registry
 
 
 def _sweep(speeds=SPEEDS):
@@ -33,23 +41,22 @@ def _assert_bitwise(a, b):
 
 
 def test_a_saved_trace_runs_the_same_program(tmp_path, monkeypatch):
-    _fresh_process(monkeypatch)
+    monkeypatch.setenv("DUALROTOR_NO_CACHE", "1")
+    direct_programs = _fresh_process(monkeypatch)
     direct = _sweep()  # no cache: compiled directly, nothing saved
-    assert traces.trace_dir() is None
+    assert direct_programs.stats["traced"] == direct_programs.stats["compiled"] == 2
+    monkeypatch.delenv("DUALROTOR_NO_CACHE")
     with compilation_cache(tmp_path) as folder:
-        _fresh_process(monkeypatch)
-        exported, loaded, traced = traces.EXPORTED, traces.LOADED, batched.TRACE_COUNT
+        cold_programs = _fresh_process(monkeypatch)
         cold = _sweep()
-        assert (traces.EXPORTED - exported, traces.LOADED - loaded) == (2, 0)
+        assert (cold_programs.stats["exported"], cold_programs.stats["loaded"]) == (2, 0)
         saved = sorted(p.name for p in (folder / traces.TRACES_FOLDER).iterdir())
         assert [n.split("-")[0] for n in saved] == ["start", "sweep"]
 
-        _fresh_process(monkeypatch)
+        warm_programs = _fresh_process(monkeypatch)
         warm = _sweep()
-        assert (traces.EXPORTED - exported, traces.LOADED - loaded) == (2, 2)
-        assert batched.TRACE_COUNT - traced == 1  # the sweep was traced once, cold
+        assert (warm_programs.stats["exported"], warm_programs.stats["loaded"]) == (0, 2)  # not traced
         assert sorted(p.name for p in (folder / traces.TRACES_FOLDER).iterdir()) == saved
-    assert traces.trace_dir() is None  # the cache's context undone
     _assert_bitwise(cold, direct)
     _assert_bitwise(warm, direct)
 
@@ -61,14 +68,12 @@ def test_an_unreadable_trace_is_traced_again(tmp_path, monkeypatch):
         first = _sweep()
         for path in (folder / traces.TRACES_FOLDER).iterdir():
             path.write_bytes(path.read_bytes()[:100])  # truncated, as by a full disk
-        _fresh_process(monkeypatch)
-        exported = traces.EXPORTED
+        registry = _fresh_process(monkeypatch)
         again = _sweep()
-        assert traces.EXPORTED - exported == 2
-        _fresh_process(monkeypatch)
-        loaded = traces.LOADED
+        assert registry.stats["exported"] == 2
+        registry = _fresh_process(monkeypatch)
         _assert_bitwise(_sweep(), first)
-        assert traces.LOADED - loaded == 2  # the rewritten traces read back
+        assert registry.stats["loaded"] == 2  # the rewritten traces read back
     _assert_bitwise(again, first)
 
 
@@ -109,13 +114,14 @@ def test_continued_branches_through_a_saved_trace(tmp_path, monkeypatch):
     state = np.stack([_sweep()["end_state"][0, 0]] * 2)  # (branches, 19): run-up's end at 600 rad/s
 
     def run():
-        _fresh_process(monkeypatch)
-        return branches.continue_branches(batch, schedules, state, CONFIG)
+        registry = _fresh_process(monkeypatch)
+        return branches.continue_branches(batch, schedules, state, CONFIG), registry.stats
 
-    direct = run()
+    monkeypatch.setenv("DUALROTOR_NO_CACHE", "1")
+    direct, _ = run()
+    monkeypatch.delenv("DUALROTOR_NO_CACHE")
     with compilation_cache(tmp_path):
-        exported = traces.EXPORTED
-        cold, warm = run(), run()
-        assert traces.EXPORTED - exported == 1
+        (cold, cold_stats), (warm, warm_stats) = run(), run()
+        assert (cold_stats["exported"], warm_stats["loaded"]) == (1, 1)
     for out in (cold, warm):
         _assert_bitwise(out, direct)

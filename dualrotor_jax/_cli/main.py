@@ -41,7 +41,7 @@ from .._analysis.jump_report import format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
 from .._engine.batched import default_threads
-from .._engine.cache import cache_opted_out, compilation_cache
+from .._engine.cache import cache_opted_out, compilation_cache, without_cache
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
@@ -304,7 +304,7 @@ def _logging_for(args):
 def _cache_for(args):
     """Warm starts: the compiled programs kept in a per-user cache (``_engine/cache.py``)
     while the command runs, unless ``--no-cache`` or ``DUALROTOR_NO_CACHE=1``."""
-    return contextlib.nullcontext() if args.no_cache or cache_opted_out() else compilation_cache()
+    return without_cache() if args.no_cache or cache_opted_out() else compilation_cache()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -31,6 +31,8 @@ from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
 from . import progress, traces
+from . import programs as _programs
+from .programs import ProgramRegistry, compiler_options
 from .continuation import member_sweep, speed_outputs, start_state
 from .schedule import WINDOWS
 from .orders import tracked_orders
@@ -101,22 +103,6 @@ SHARD_LANES = 8
 MIN_SHARD_MEMBERS = 16
 
 
-#: XLA:CPU options of the compiled sweep. 512-bit vectors: measured 1.3x on the
-#: members-last step where the CPU has AVX-512 (``benchmarks/README.md``); LLVM
-#: caps the width at what the CPU supports, so elsewhere it changes nothing. No
-#: YNNPACK fusions: XLA hands the roller sums of shards above ~200 members to
-#: YNNPACK, whose reductions round differently from XLA's own loops, so a member's
-#: result would depend on its shard's size.
-CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512, "xla_cpu_experimental_ynn_fusion_type": ""}
-
-#: The options of ``batch_invariant=False``: XLA's default YNNPACK fusions, 1.38x the
-#: throughput of :data:`CPU_COMPILER_OPTIONS` on a 512-member shard (8.2e5 against
-#: 1.13e6 member-steps/s, one thread, ``benchmarks/experiments/batch_rounding.py``),
-#: at the price of results that round differently by shard size.
-FAST_CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512}
-
-_COMPILED: dict = {}
-
 #: Members per thread below which a batch is not split: vmapped shards of any size
 #: round alike, and two threads pay off from two members (one settle-heavy sweep on
 #: 2 cores: 1.35x one thread at 4 members, 1.6x at 10, 1.7x at 20; two lone members
@@ -154,47 +140,30 @@ def default_threads() -> int:
 
 
 def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str, orders: tuple = (),
-                       batch_invariant: bool = True):
+                       batch_invariant: bool = True, programs: ProgramRegistry | None = None):
     """``(start, sweep)``: the compiled start-state and batched-sweep programs for a
-    shard's shape, compiled once per shape (and backend) and shared by the threads;
-    the sweep with per-speed progress callbacks where a reporter is installed
-    (:mod:`.progress`), a program of its own."""
-    backend = jax.default_backend()
+    shard's shape, from ``programs`` (compiled once per shape and backend, shared by
+    the threads); the sweep with per-speed progress callbacks where a reporter is
+    installed (:mod:`.progress`), a program of its own."""
+    programs = _programs.PROGRAMS if programs is None else programs
     reports = progress.reports_wanted()
-    shape = (
-        jax.tree.structure(shard),
-        tuple((np.shape(x), np.asarray(x).dtype.str) for x in jax.tree.leaves(shard)),
-        n_max,
-        backend,
-    )
-    key = shape + (tuple(np.shape(x) for x in sched), amplitude_bound, layout, reports, orders, batch_invariant)
-    start, sweep = _COMPILED.get(shape), _COMPILED.get(key)
-    if start is None or sweep is None:
-        options = (CPU_COMPILER_OPTIONS if batch_invariant else FAST_CPU_COMPILER_OPTIONS) if backend == "cpu" else None
-        leaves, treedef = jax.tree.flatten(shard)
-        leaves = traces.spec(leaves)
-        with progress.compiling():
-            if start is None:
-                # over the parameters' leaves (an exported program's inputs are plain
-                # lists), called with the shard's; the carry's shapes from its outputs
-                # (tracing the start for them would undo a saved trace's gain)
-                compiled = traces.compile_program(
-                    "start", lambda xs: _start_program(jax.tree.unflatten(treedef, xs), n_max), (leaves,),
-                    static=(str(treedef), n_max), options=options)
-                carry_spec = traces.spec(compiled.out_info)
-                start = _COMPILED[shape] = (_on_leaves(compiled), carry_spec)
-            carry = start[1]
-            static = (str(treedef), n_max, amplitude_bound, layout, orders)
+    options = compiler_options(batch_invariant)
+    leaves, treedef = jax.tree.flatten(shard)
+    leaves = traces.spec(leaves)
+    # over the parameters' leaves (an exported program's inputs are plain lists),
+    # called with the shard's; the carry's shapes from the start's outputs
+    start = programs.compile("start", lambda xs: _start_program(jax.tree.unflatten(treedef, xs), n_max), (leaves,),
+                             static=(str(treedef), n_max), options=options, announce=progress.compiling())
 
-            def program(xs, sched, carry):
-                return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound, layout,
-                                          reports, orders)
+    def program(xs, sched, carry):
+        return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound, layout,
+                                  reports, orders)
 
-            # progress callbacks (``reports``) are not exportable: compiled afresh each process
-            compiled = traces.compile_program("sweep", program, (leaves, traces.spec(tuple(sched)), carry), static=static,
-                                              options=options, save=not reports)
-            sweep = _COMPILED[key] = _on_leaves(compiled)
-    return start[0], sweep
+    # progress callbacks (``reports``) cannot be cached: compiled afresh each process
+    sweep = programs.compile("sweep", program, (leaves, traces.spec(tuple(sched)), traces.spec(start.out_info)),
+                             static=(str(treedef), n_max, amplitude_bound, layout, orders, reports), options=options,
+                             cached=not reports, announce=progress.compiling())
+    return _on_leaves(start), _on_leaves(sweep)
 
 
 class _on_leaves:  # noqa: N801 - used as a function

@@ -20,16 +20,14 @@ import numpy as np
 
 from .._params.groups import Params
 from .._physics.rotor import N_STATE
-from .batched import CPU_COMPILER_OPTIONS
 from .config import SweepConfig
 from . import traces
 from .continuation import SPEED_OUTPUTS, run_branch
+from . import programs as _programs
+from .programs import compiler_options
 from .x64 import float64
 
 __all__ = ["continue_branches"]
-
-_COMPILED: dict = {}
-
 
 def _branches_program(params: Params, schedule, state, n_max: int, amplitude_bound: float):
     def one(p, sched, s):
@@ -39,32 +37,20 @@ def _branches_program(params: Params, schedule, state, n_max: int, amplitude_bou
     return jax.vmap(one)(params, schedule, state)
 
 
-def _compiled(params, schedule, state, n_max: int, amplitude_bound: float):
-    key = (
-        jax.tree.structure(params),
-        tuple(np.shape(x) for x in jax.tree.leaves(params)),
-        tuple(np.shape(x) for x in schedule),
-        np.shape(state),
-        n_max,
-        amplitude_bound,
-        jax.default_backend(),
-    )
-    compiled = _COMPILED.get(key)
-    if compiled is None:
-        # the sweep's options: the same arithmetic as the sweep, in a batch of any size
-        options = CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else None
-        leaves, treedef = jax.tree.flatten(params)
-        specs = traces.spec([*leaves, *schedule, state])
-        n_leaves, n_sched = len(leaves), len(schedule)
+def _compiled(params, schedule, state, n_max: int, amplitude_bound: float, programs=None):
+    programs = _programs.PROGRAMS if programs is None else programs
+    leaves, treedef = jax.tree.flatten(params)
+    specs = traces.spec([*leaves, *schedule, state])
+    n_leaves, n_sched = len(leaves), len(schedule)
 
-        def program(xs):  # over plain lists, as a saved trace's inputs must be (:mod:`.traces`)
-            p = jax.tree.unflatten(treedef, xs[:n_leaves])
-            return _branches_program(p, tuple(xs[n_leaves:n_leaves + n_sched]), xs[-1], n_max, amplitude_bound)
+    def program(xs):  # over plain lists, as a saved trace's inputs must be (:mod:`.traces`)
+        p = jax.tree.unflatten(treedef, xs[:n_leaves])
+        return _branches_program(p, tuple(xs[n_leaves:n_leaves + n_sched]), xs[-1], n_max, amplitude_bound)
 
-        run = traces.compile_program("branches", program, (specs,), static=(str(treedef), n_sched, n_max, amplitude_bound),
-                                     options=options)
-        compiled = _COMPILED[key] = lambda p, sched, state: run([*jax.tree.leaves(p), *sched, state])
-    return compiled
+    # the sweep's options: the same arithmetic as the sweep, in a batch of any size
+    run = programs.compile("branches", program, (specs,), static=(str(treedef), n_sched, n_max, amplitude_bound),
+                           options=compiler_options())
+    return lambda p, sched, state: run([*jax.tree.leaves(p), *sched, state])
 
 
 @float64

@@ -32,6 +32,8 @@ from collections.abc import Iterator
 
 import jax
 
+from . import cache
+
 __all__ = ["Reporter", "speed_done", "tracing_reports", "reporting", "reports_wanted", "compiling", "chunk_weight"]
 
 
@@ -87,7 +89,7 @@ def reports_wanted() -> bool:
     no persistent compilation cache is in use: JAX never writes a program with host
     callbacks to it, so with the cache on (``enable_compilation_cache``, the command
     line's default) the cacheable program runs and the bars advance per chunk."""
-    return _REPORTER is not None and not jax.config.jax_compilation_cache_dir
+    return _REPORTER is not None and cache.package_folder() is None
 
 
 @contextlib.contextmanager

@@ -1,16 +1,15 @@
-"""Saved traces: the sweep's programs exported once per study shape, so that a later
+"""Saved traces: the package's programs exported once per shape, so that a later
 process skips tracing them.
 
-With the compilation cache on (:func:`~dualrotor_jax._engine.cache.enable_compilation_cache`,
-the command line's default), a warm run still traced and lowered the sweep before
-JAX found its compiled program on disk: about 4 s of Python for the main job's shape,
-against 0.4 s to load the program. So each program compiled through :func:`compile_program`
-is also exported (``jax.export``: its StableHLO, for this backend) into the ``traces``
-folder of the cache; a later process with the same key deserialises it and compiles
-the exported call, which the compilation cache then serves (main job's shape: 0.7 s
-warm against 4.4 s, measured with ``benchmarks/ci.py``).
+With a compilation cache in use (:func:`~dualrotor_jax._engine.cache.package_cache`)
+a warm run would still trace and lower each program before JAX finds its compiled
+form on disk: seconds of Python, against a fraction of a second to load it. So each
+program compiled through :func:`compile_program` with a folder is also exported
+(``jax.export``: its StableHLO, for this backend) into that folder; a later process
+with the same key deserialises it and compiles the exported call, which the
+compilation cache then serves.
 
-The program compiled is always the exported one while the cache is on, the first
+The program compiled is always the exported one while a folder is given, the first
 time too, so a result never depends on whether the trace was found (and it is
 bitwise the one the direct path compiles: ``tests/test_traces.py``). The key is a hash
 of the program's name and static arguments, the shapes and dtypes of its inputs,
@@ -32,28 +31,12 @@ import tempfile
 import jax
 import numpy as np
 
-from . import cache
-
-__all__ = ["compile_program", "trace_dir", "spec", "TRACES_FOLDER"]
+__all__ = ["compile_program", "spec", "signature", "TRACES_FOLDER"]
 
 #: The folder inside the compilation cache that holds the exported programs.
 TRACES_FOLDER = "traces"
 
-#: Number of programs exported (traced) and loaded from a saved trace in this
-#: process (the tests check that a second compile of a shape loads).
-EXPORTED = 0
-LOADED = 0
-
 _PACKAGE = pathlib.Path(__file__).resolve().parents[1]
-
-
-def trace_dir() -> pathlib.Path | None:
-    """Where traces are kept now: the ``traces`` folder of the package's compilation
-    cache while it is the one JAX uses, else None (no traces saved or read)."""
-    active = cache.active_cache_dir()
-    if active is None or jax.config.jax_compilation_cache_dir != str(active):
-        return None
-    return active / TRACES_FOLDER
 
 
 @functools.lru_cache(maxsize=1)
@@ -80,14 +63,15 @@ def spec(tree):
     return jax.tree.map(one, tree)
 
 
-def _spec(args) -> str:
+def signature(args) -> str:
+    """The tree structure, shapes and dtypes of ``args``, as text (part of a key)."""
     leaves, treedef = jax.tree.flatten(spec(args))
     return repr((str(treedef), [(x.shape, np.dtype(x.dtype).str) for x in leaves]))
 
 
 def _key(name: str, static, args, options) -> str:
     h = hashlib.sha256()
-    parts = (name, repr(static), _spec(args), repr(sorted((options or {}).items())), jax.default_backend(),
+    parts = (name, repr(static), signature(args), repr(sorted((options or {}).items())), jax.default_backend(),
              bool(jax.config.jax_enable_x64), _code_fingerprint())
     for part in parts:
         h.update(repr(part).encode())
@@ -126,29 +110,26 @@ def _named(fn, name: str):
     return program
 
 
-def compile_program(name: str, fn, args: tuple, *, static=(), options=None, save: bool = True):
+def compile_program(name: str, fn, args: tuple, *, static=(), options=None, folder: pathlib.Path | None = None):
     """``fn(*args)`` compiled with ``options`` (XLA compiler options): through a saved
-    trace where :func:`trace_dir` is set and ``save``, else directly.
+    trace in ``folder`` where one is given, else directly. Returns ``(compiled,
+    how)``, ``how`` being ``"traced"`` (compiled directly), ``"exported"`` (traced
+    and its trace written) or ``"loaded"`` (its trace read).
 
     ``fn`` takes its static configuration by closure and ``static`` names it (part
     of the key, with ``name``); ``args`` are the inputs (arrays or
     ``jax.ShapeDtypeStruct``; pytrees of tuples and lists only, as an exported
-    program's signature must be). Programs with host callbacks cannot be exported:
-    pass ``save=False`` for those.
+    program's signature must be).
     """
-    global EXPORTED, LOADED
-    folder = trace_dir() if save else None
     if folder is None:
-        return jax.jit(_named(fn, name), compiler_options=options).lower(*args).compile()
+        return jax.jit(_named(fn, name), compiler_options=options).lower(*args).compile(), "traced"
     path = folder / f"{name}-{_key(name, static, args, options)}.jaxexport"
     exported = _load(path) if path.exists() else None
+    how = "loaded"
     if exported is None:
-        exported = jax.export.export(jax.jit(_named(fn, name)))(*args)
-        EXPORTED += 1
+        exported, how = jax.export.export(jax.jit(_named(fn, name)))(*args), "exported"
         try:
             _write_atomic(path, bytes(exported.serialize()))
         except OSError:  # a read-only cache: run on without saving the trace
             pass
-    else:
-        LOADED += 1
-    return jax.jit(_named(exported.call, name), compiler_options=options).lower(*args).compile()
+    return jax.jit(_named(exported.call, name), compiler_options=options).lower(*args).compile(), how

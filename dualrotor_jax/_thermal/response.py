@@ -32,6 +32,7 @@ from .._params.groups import Params, ThermalParams, resolve_name
 from .resistances import ThermalOptions, thermal_resistances
 from .._results.cf import DIMENSIONLESS, flag_attrs, parameter_attrs
 from .._results.dataset import parameter_record, params_from_dataset
+from .._engine.cache import package_cache
 from .._engine.status import Status, status_table
 from .._engine.x64 import float64
 
@@ -294,9 +295,10 @@ def thermal_dataset(
     )
     size = -(-like.size // THERMAL_BLOCK) * THERMAL_BLOCK
     blocks = jax.tree.map(lambda x: _blocked(x, like.shape, size), inputs)
-    out_blocks = _thermal_blocks(
-        blocks, method=method, tolerance=float(tolerance), max_iterations=int(max_iterations), options=options,
-    )
+    with package_cache():  # compiled through the package's compilation cache (_engine/cache.py)
+        out_blocks = _thermal_blocks(
+            blocks, method=method, tolerance=float(tolerance), max_iterations=int(max_iterations), options=options,
+        )
     values, bits, converged = jax.tree.map(lambda x: np.asarray(x).reshape(-1)[: like.size].reshape(like.shape),
                                            out_blocks)
     out = ds.copy(deep=False)
