@@ -15,7 +15,7 @@ import xarray as xr
 import dualrotor_jax as dj
 from dualrotor_jax._cli.main import main
 from dualrotor_jax._engine import progress as engine_progress
-from dualrotor_jax._engine.continuation import member_sweep
+from dualrotor_jax._engine.speed_scan import member_sweep
 from dualrotor_jax._engine.schedule import make_schedule
 from dualrotor_jax._params.batch import as_batch
 

@@ -11,7 +11,7 @@ import pytest
 
 import dualrotor_jax as dj
 from dualrotor_jax._engine.config import SweepConfig
-from dualrotor_jax._engine.continuation import run_branch
+from dualrotor_jax._engine.speed_scan import run_branch
 from dualrotor_jax._engine.schedule import make_schedule
 from dualrotor_jax._params.batch import as_batch, take_members
 

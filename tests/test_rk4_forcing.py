@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax._engine import continuation
+from dualrotor_jax._engine import speed_scan
 from dualrotor_jax._engine.rk4 import Forced, RK4
 from dualrotor_jax._engine.steps import UnitSteps
 from dualrotor_jax._physics.rotor import speed_case
@@ -83,10 +83,10 @@ def test_engine_window_agrees_with_sines_in_every_stage():
     end states agree to rounding."""
     with jax.enable_x64(True):
         p = dj.default_params()
-        y0, phase, _ = continuation.start_state(p, 24)
+        y0, phase, _ = speed_scan.start_state(p, 24)
         phase = jnp.array([0.3, 1.1, 2.5])
         case = speed_case(p, 700.0, phase, 24)
-        carried = continuation._window(continuation.state_field, y0, 3000.0, 2e-5, case)[0]
-        staged = continuation._window(continuation.state_field, y0, 3000.0, 2e-5, case, solver=RK4())[0]
+        carried = speed_scan._window(speed_scan.state_field, y0, 3000.0, 2e-5, case)[0]
+        staged = speed_scan._window(speed_scan.state_field, y0, 3000.0, 2e-5, case, solver=RK4())[0]
         scale = np.max(np.abs(np.asarray(staged)))
         np.testing.assert_allclose(np.asarray(carried), np.asarray(staged), rtol=0, atol=1e-12 * scale)

@@ -3,7 +3,7 @@ thread splits compared in ``benchmarks/README.md`` (session 2):
 
   vmap        bare RK4 ``fori_loop`` on the package's ``rotor_rhs``, vmapped (members first)
   ml          the same loop members last: one ODE of state (16, B), no vmap
-  ml-diffrax  the engine's own window (``_continuation.solve_window``), members last
+  ml-diffrax  the engine's own window (``speed_scan.solve_window``), members last
   ml-split2   ``ml`` with the batch split in two halves inside one jit
   ml-threads  ``ml`` compiled once for B/2 members, the halves run from two threads
 
@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import dualrotor_jax as dj
-from dualrotor_jax._engine.continuation import solve_window, start_state, state_field
+from dualrotor_jax._engine.speed_scan import solve_window, start_state, state_field
 from dualrotor_jax._physics.rotor import rotor_rhs, speed_case
 
 N_MAX, OMEGA, STEPS = 24, 850.0, 400

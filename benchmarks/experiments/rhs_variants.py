@@ -8,7 +8,7 @@ one process, so the ratios hold even on a shared machine.
 
 Variants (see ``_variants.py``):
   numba            the scalar baseline's RK4 window (``baselines/numba_rk4.py``), members in turn
-  engine_diffrax   the engine's own window (diffrax RK4 in ``_continuation._window``)
+  engine_diffrax   the engine's own window (diffrax RK4 in ``speed_scan._window``)
   floor            bare fori_loop RK4 on the package's ``rotor_rhs`` (plain-JAX floor)
   <power>-<rollers> e.g. ``rsqrt9-win7``: Hertz power variant, roller-sum variant
   T-<power>-<rollers> members-last layout: state (16, B), rollers (n_max, B), no vmap;
@@ -104,7 +104,7 @@ def member_window(rhs, n_max, omega1, dt, n_steps):
 def engine_window(n_max, omega1, dt, n_steps):
     """The engine's diffrax window (private API; None if it changed)."""
     try:
-        from dualrotor_jax._engine.continuation import _settle_field, _window
+        from dualrotor_jax._engine.speed_scan import _settle_field, _window
     except ImportError:
         return None
 

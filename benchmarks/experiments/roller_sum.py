@@ -49,7 +49,7 @@ import numpy as np
 
 import dualrotor_jax as dj
 from dualrotor_jax._engine.batched import CPU_COMPILER_OPTIONS
-from dualrotor_jax._engine.continuation import settle_window, start_state
+from dualrotor_jax._engine.speed_scan import settle_window, start_state
 from dualrotor_jax._physics import bearing, rotor
 from dualrotor_jax._physics.trig import sincos
 

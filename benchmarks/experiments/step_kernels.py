@@ -12,7 +12,7 @@ the arithmetic needs:
 - ``trig-in-stages``: every stage computed the unbalance angles' sines and cosines
   itself, and XLA recomputed them in each kernel that used them. The package computes
   them once per step and carries them to the next step's stages (:class:`RK4`'s
-  ``forcing``, :func:`dualrotor_jax._engine.continuation.unbalance_forcing`).
+  ``forcing``, :func:`dualrotor_jax._engine.speed_scan.unbalance_forcing`).
 
 Each variant runs in a process of its own (diffrax caches traces by function), one
 settle window of ``--steps`` steps at 700 rad/s, members about the defaults, one thread;
@@ -85,7 +85,7 @@ def measure(variant: str, steps: int, label: str | None = None):
     jax.config.update("jax_enable_x64", True)
     import _common
 
-    from dualrotor_jax._engine import continuation
+    from dualrotor_jax._engine import speed_scan
     from dualrotor_jax._engine.batched import CPU_COMPILER_OPTIONS
     from dualrotor_jax._engine.rk4 import RK4
     from dualrotor_jax._physics import rotor
@@ -96,11 +96,11 @@ def measure(variant: str, steps: int, label: str | None = None):
 
     def one(p, y, phase, n, dt):
         case = rotor.speed_case(p, 700.0, phase, 24)
-        return continuation._window(continuation.state_field, y, n, dt, case, solver=solver)[0]
+        return speed_scan._window(speed_scan.state_field, y, n, dt, case, solver=solver)[0]
 
     # one set of start states (the first b members of make_batch(n) are those of any
     # larger batch), so that the check below is about the window alone
-    start = jax.jit(lambda p: continuation.start_state(p, 24)).lower(_common.make_batch(max(BATCHES))).compile(
+    start = jax.jit(lambda p: speed_scan.start_state(p, 24)).lower(_common.make_batch(max(BATCHES))).compile(
         CPU_COMPILER_OPTIONS)
     y_all, ph_all, _ = start(_common.make_batch(max(BATCHES)))
     ends = {}

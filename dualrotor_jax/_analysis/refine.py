@@ -24,7 +24,7 @@ import xarray as xr
 
 from .._engine.branches import continue_branches
 from .._engine.config import SweepConfig
-from .._engine.continuation import SPEED_OUTPUTS
+from .._engine.speed_scan import SPEED_OUTPUTS
 from .._engine.schedule import WINDOWS, make_schedule
 from .._params.batch import stack_params, unstack_params
 from .._params.errors import InputError

@@ -1,12 +1,12 @@
 """Integrating a batch: the compiled run-up / run-down of many members at once.
 
-A batch is integrated by :func:`~dualrotor_jax._engine.continuation.member_sweep`
+A batch is integrated by :func:`~dualrotor_jax._engine.speed_scan.member_sweep`
 vmapped over its members under one ``jit`` (:data:`LAYOUTS`), compiled once per shape
 (members per shard, number of speeds, roller padding) and split into shards over
 threads, by default one per core the process may run on.
 
 Two programs per shape, so that threads cannot hang. The run-up's start (the gravity
-equilibrium, :func:`~dualrotor_jax._engine.continuation.start_state`) is a Newton
+equilibrium, :func:`~dualrotor_jax._engine.speed_scan.start_state`) is a Newton
 iteration whose batched linear solves are LAPACK custom calls; jaxlib runs a batch
 of them over XLA's intra-op thread pool and *blocks a pool thread* waiting for the
 pieces (``ParallelBatchMap``). Two such executions at once (two 512-member shards
@@ -33,7 +33,7 @@ from .config import SweepConfig
 from . import progress, traces
 from . import programs as _programs
 from .programs import ProgramRegistry, compiler_options
-from .continuation import member_sweep, speed_outputs, start_state
+from .speed_scan import member_sweep, speed_outputs, start_state
 from .schedule import WINDOWS
 from .orders import tracked_orders
 

@@ -2,10 +2,10 @@
 
 A sweep stores, at every speed and direction, the state it continues from
 (``end_state``: the Eq. (1) state and the continuous phases,
-:data:`~dualrotor_jax._engine.continuation.END_STATE`). :func:`continue_branches`
+:data:`~dualrotor_jax._engine.speed_scan.END_STATE`). :func:`continue_branches`
 takes a batch of such starting points, each with its own parameters and its own
 speed schedule (the fine speeds across one jump), and runs every branch through the
-same speed step as the sweep (:func:`~dualrotor_jax._engine.continuation.run_branch`:
+same speed step as the sweep (:func:`~dualrotor_jax._engine.speed_scan.run_branch`:
 settle window, then the record window's statistics). The branches are ``vmap``-ed
 (members first), each with its own speeds and windows; a lone branch rounds as it
 would in a batch, as a lone member of a sweep does (``_engine/batched.py``). One
@@ -22,7 +22,7 @@ from .._params.groups import Params
 from .._physics.rotor import N_STATE
 from .config import SweepConfig
 from . import traces
-from .continuation import SPEED_OUTPUTS, run_branch
+from .speed_scan import SPEED_OUTPUTS, run_branch
 from . import programs as _programs
 from .programs import compiler_options
 from .x64 import float64
@@ -78,7 +78,7 @@ def continue_branches(params: Params, schedules: dict, state: np.ndarray, config
     Returns
     -------
     dict of NumPy arrays of shape ``(branches, speeds)``
-        :data:`~dualrotor_jax._engine.continuation.SPEED_OUTPUTS` at each visited
+        :data:`~dualrotor_jax._engine.speed_scan.SPEED_OUTPUTS` at each visited
         speed (``end_state``: ``(branches, speeds, 19)``).
     """
     n_max = int(np.max(params.bearing.Nb)) if n_max is None else int(n_max)

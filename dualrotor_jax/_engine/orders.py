@@ -122,7 +122,7 @@ def order_tally(orders):
     """The rate of the order states, ``N_PER_ORDER`` rows per order, at the start
     ``tau0`` of each step (in steps): ``rate(tau0, signals, (case, dt))``, where
     ``signals`` (shape ``(6, *batch)``) are ``x1, y1, x2, y2, Fx, Fy`` times ``dt`` at that time (the record
-    window's integrands, ``_engine/continuation.py``), summed over the steps by the
+    window's integrands, ``_engine/speed_scan.py``), summed over the steps by the
     trapezoidal rule with the window statistics. The order angle is formed from the
     phases exactly as Eq. (1) forms the unbalance angles, so that the compiler shares
     the sine and cosine of 1xLP and 1xHP with the step's first stage.

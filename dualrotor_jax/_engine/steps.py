@@ -1,6 +1,6 @@
 """The step-size controller of every window: steps of exactly one unit of step time.
 
-Windows count time in steps (``tau = t / dt``, :mod:`.continuation`), so every step
+Windows count time in steps (``tau = t / dt``, :mod:`.speed_scan`), so every step
 is one unit long and every step starts and ends on a whole number, exactly
 (``tau + 1`` is exact in floating point below 2^53). Diffrax's
 ``ConstantStepSize`` forms the step ends as fractions of the window

@@ -17,7 +17,7 @@ the cage frame).
 Layout: the roller axis is the *leading* axis, and any member axes follow it
 (``(n_max, *batch)``), so that the same code evaluates one member (``X`` a
 scalar) or a whole batch at once (``X`` of shape ``batch``, members last: the
-layout the batched sweep integrates in, see :mod:`._continuation`).
+layout the batched sweep integrates in, see :mod:`.._engine.speed_scan`).
 """
 
 from __future__ import annotations

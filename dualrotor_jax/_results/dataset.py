@@ -18,7 +18,7 @@ from .._engine.orders import order_label, tracked_orders
 from .._params.spec import group_meta
 from .._params.batch import stack_params
 from .._params.groups import Params, default_params
-from .._engine.continuation import END_STATE
+from .._engine.speed_scan import END_STATE
 from .._engine.status import Status, status_table
 from .._version import __version__
 from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs

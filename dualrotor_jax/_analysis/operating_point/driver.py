@@ -2,11 +2,11 @@
 point, then the recorded window there.
 
 The branch is reached the way :func:`~dualrotor_jax.sweep` reaches it: the same
-continuation (:func:`~dualrotor_jax._engine.continuation.run_branch`, from
-:func:`~dualrotor_jax._engine.continuation.start_state`), the same speed grid and the
+continuation (:func:`~dualrotor_jax._engine.speed_scan.run_branch`, from
+:func:`~dualrotor_jax._engine.speed_scan.start_state`), the same speed grid and the
 same per-speed windows and steps (:func:`~dualrotor_jax._engine.schedule.make_schedule`).
 At the operating point's speed the sweep's settle window is integrated as the sweep
-does it (:func:`~dualrotor_jax._engine.continuation.settle_window`), and then, in
+does it (:func:`~dualrotor_jax._engine.speed_scan.settle_window`), and then, in
 place of the sweep's record window, a longer recorded window from the same state with
 the trajectory saved (the only place in the package that saves one: the sweep
 integrates its statistics on the fly, docs/model.md section 3). The window's first
@@ -31,7 +31,7 @@ import jax
 import numpy as np
 
 from ..._engine.config import SweepConfig
-from ..._engine.continuation import run_branch, settle_window, solve_window, start_state, state_field
+from ..._engine.speed_scan import run_branch, settle_window, solve_window, start_state, state_field
 from ..._engine.status import Status
 from ..._params.groups import Params
 from ..._physics.rotor import rotor_rhs, speed_case

@@ -1,4 +1,4 @@
-"""Run-up / run-down continuation of one member: a ``lax.scan`` over speeds.
+"""The speed scan of one member: run-up then run-down, a ``lax.scan`` over speeds.
 
 At each LP speed the state and the continuous phases (docs/model.md section 1) carried
 from the previous speed are integrated over a settle window, then over a record
