@@ -57,14 +57,14 @@ def _setup(args):
 def worker_engine(args):
     rss0 = _rss_mb()
     np, _common, dj, speeds, config, batch = _setup(args)
-    import dualrotor_jax._engine.batched as S
+    from dualrotor_jax._engine import programs
 
     rss_import = _rss_mb()
     tiny = dj.SweepConfig(settle_time=0.0, record_revolutions=1)
     t = time.perf_counter()
     dj.sweep(batch, speeds, config=tiny, thermal=False)
     first = time.perf_counter() - t
-    traces = getattr(S, "TRACE_COUNT", None)
+    compiled = programs.PROGRAMS.stats["compiled"]
     t = time.perf_counter()
     dj.sweep(batch, speeds, config=tiny, thermal=False)
     second = time.perf_counter() - t
@@ -73,7 +73,7 @@ def worker_engine(args):
         t = time.perf_counter()
         ds = dj.sweep(batch, speeds, config=config, thermal=False)
         runs.append(time.perf_counter() - t)
-    retraced = getattr(S, "TRACE_COUNT", None) != traces
+    retraced = programs.PROGRAMS.stats["compiled"] != compiled
     steps = 2 * int(ds["steps_per_speed"].sum())  # per member: summed over members and speeds
     assert steps == _common.member_steps(args.batch, _common.schedule(batch, speeds, config))
     ok = int(np.count_nonzero(ds["status"].values == 0))
@@ -84,13 +84,13 @@ def worker_engine(args):
             "rss_mb_peak": _rss_mb(), "rss_mb_after_import": rss_import, "rss_mb_start": rss0}
 
 
-def worker_plain(args, layout="vmap"):
+def worker_plain(args):
     np, _common, dj, speeds, config, batch = _setup(args)
     import jax
     import plain_jax
 
     rss_import = _rss_mb()
-    exe, fargs, tc = plain_jax.compiled(batch, speeds, config, layout=layout)
+    exe, fargs, tc = plain_jax.compiled(batch, speeds, config)
     runs = []
     with jax.enable_x64(True):
         for _ in range(args.reps):
@@ -131,11 +131,9 @@ def worker_scipy(args):
             "member_steps_equiv_per_s": tot_steps / tot_s}
 
 
-def worker_plain_ml(args):
-    return worker_plain(args, layout="members-last")
 
 
-WORKERS = {"engine": worker_engine, "plain": worker_plain, "plain_ml": worker_plain_ml, "numba": worker_numba, "scipy": worker_scipy}
+WORKERS = {"engine": worker_engine, "plain": worker_plain, "numba": worker_numba, "scipy": worker_scipy}
 
 
 # -- driver ------------------------------------------------------------------------------
@@ -204,12 +202,11 @@ def main(argv=None):
           f"load avg {info['loadavg_1min']:.1f}; workers pinned to cores '{cores}'", flush=True)
     t0 = time.perf_counter()
     res = {"machine": info, "argv": sys.argv[1:], "config": config, "n_speeds": n_speeds, "cores": cores,
-           "engine": [], "plain_jax": [], "plain_jax_members_last": [], "growth": [], "two_core": []}
+           "engine": [], "plain_jax": [], "growth": [], "two_core": []}
     small = lambda b: 3 if b <= 64 else 1  # noqa: E731
     for b in batches:
         res["engine"].append(spawn("engine", batch=b, speeds=n_speeds, config=config, cores=cores, reps=small(b)))
         res["plain_jax"].append(spawn("plain", batch=b, speeds=n_speeds, config=config, cores=cores, reps=small(b)))
-        res["plain_jax_members_last"].append(spawn("plain_ml", batch=b, speeds=n_speeds, config=config, cores=cores, reps=small(b)))
     res["numba"] = spawn("numba", batch=numba_members, speeds=n_speeds, config=config, cores=cores, reps=2)
     # solve_ivp: one speed from rest (smoke, short windows) or 400 and 1000 rad/s at the
     # package's default windows; reported as the engine's steps for the same simulated
@@ -226,28 +223,25 @@ def main(argv=None):
         bmax = max(batches) if not args.full else 512
         res["two_core"].append(spawn("engine", batch=bmax, speeds=n_speeds, config=config, cores="0,1", reps=1))
         res["two_core"].append(spawn("plain", batch=bmax, speeds=n_speeds, config=config, cores="0,1", reps=1))
-        res["two_core"].append(spawn("plain_ml", batch=bmax, speeds=n_speeds, config=config, cores="0,1", reps=1))
 
     # ratios, all from this run
     nb_rate = res["numba"]["member_steps_per_s"]
     sp_rate = res["scipy"]["member_steps_equiv_per_s"]
     print(f"\nnumba scalar: {nb_rate:.3e} member-steps/s ({numba_members} members, one at a time); "
           f"solve_ivp DOP853 rtol {args.rtol:g}: {sp_rate:.3e} member-steps-equivalent/s")
-    print(f"{'batch':>6s} {'engine/s':>10s} {'plain/s':>10s} {'eng/numba':>9s} {'eng/plain':>9s} {'eng/pl-ml':>9s} {'eng/scipy':>9s} {'compile':>8s} {'RSS MB':>7s}")
+    print(f"{'batch':>6s} {'engine/s':>10s} {'plain/s':>10s} {'eng/numba':>9s} {'eng/plain':>9s} {'eng/scipy':>9s} {'compile':>8s} {'RSS MB':>7s}")
     res["ratios"] = []
-    for e, p, q in zip(res["engine"], res["plain_jax"], res["plain_jax_members_last"]):
+    for e, p in zip(res["engine"], res["plain_jax"]):
         r = {"batch": e["batch"], "engine_per_s": e["member_steps_per_s"], "plain_per_s": p["member_steps_per_s"],
-             "plain_members_last_per_s": q["member_steps_per_s"],
              "engine_over_numba": e["member_steps_per_s"] / nb_rate,
              "engine_over_plain_jax": e["member_steps_per_s"] / p["member_steps_per_s"],
-             "engine_over_plain_jax_members_last": e["member_steps_per_s"] / q["member_steps_per_s"],
              "engine_over_solve_ivp": e["member_steps_per_s"] / sp_rate,
              "engine_compile_s": e["compile_s"], "engine_rss_mb": e["rss_mb_peak"]}
         res["ratios"].append(r)
         print(f"{r['batch']:6d} {r['engine_per_s']:10.3e} {r['plain_per_s']:10.3e} {r['engine_over_numba']:9.2f} "
-              f"{r['engine_over_plain_jax']:9.2f} {r['engine_over_plain_jax_members_last']:9.2f} {r['engine_over_solve_ivp']:9.1f} {r['engine_compile_s']:8.1f} {r['engine_rss_mb']:7.0f}")
+              f"{r['engine_over_plain_jax']:9.2f} {r['engine_over_solve_ivp']:9.1f} {r['engine_compile_s']:8.1f} {r['engine_rss_mb']:7.0f}")
     if res["two_core"]:
-        one = {(x["kind"]): x for x in res["engine"] + res["plain_jax"] + res["plain_jax_members_last"] if x["batch"] == res["two_core"][0]["batch"]}
+        one = {(x["kind"]): x for x in res["engine"] + res["plain_jax"] if x["batch"] == res["two_core"][0]["batch"]}
         for x in res["two_core"]:
             base = one.get(x["kind"])
             if base:

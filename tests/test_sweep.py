@@ -52,23 +52,9 @@ def test_batch_equals_loop(members):
             np.testing.assert_array_equal(batch_result[var][i], alone[var][0], err_msg=f"{var}, member {i}")
 
 
-@pytest.mark.slow  # a benchmark seam, not a path users run
-def test_members_last_layout_agrees(members):
-    """The members-last program (one ODE over the batch; a benchmark seam) integrates
-    the same steps: the end states agree bitwise, the window statistics to rounding."""
-    vmapped = _engine(members)
-    last = _engine(members, layout="members-last")
-    for var in _OUTPUTS:
-        if var in ("end_state", "status", "num_steps"):
-            np.testing.assert_array_equal(last[var], vmapped[var], err_msg=var)
-        else:
-            np.testing.assert_allclose(last[var], vmapped[var], rtol=1e-13, atol=1e-30, err_msg=var)
-
-
 @pytest.fixture(scope="module")
 def lone_target(members):
-    """``members[2]`` swept alone through ``dj.sweep`` (a vmap of one, since #16 without
-    a copy beside it)."""
+    """``members[2]`` swept alone through ``dj.sweep`` (a vmap of one)."""
     return dj.sweep(members[2], LOW_SPEEDS, config=CHEAP, thermal=False)
 
 

@@ -1,10 +1,6 @@
 """The floor: the same fixed-step RK4 as a bare ``lax.fori_loop`` per window inside
 a ``lax.scan`` over speeds, ``vmap``ped over members, without diffrax.
 
-``layout="members-last"`` is the same loop written as the engine integrates a
-batch (one ODE of state ``(16, members)``, no vmap, the engine's XLA:CPU options,
-one thread): engine / that floor isolates what diffrax costs.
-
 It calls the package's own physics (``dualrotor_jax._physics.rotor.rotor_rhs`` and
 ``speed_case``) and the same schedule, start state, phases and statistics as the
 engine, so only the integration layer differs: what the engine's diffrax layer
@@ -67,8 +63,7 @@ def _var(msq, m):
 
 
 def member_sweep(params, schedule, n_max: int, y0, rhs=rotor_rhs):
-    """Run-up then run-down of one member (or a members-last batch: ``y0`` of shape
-    ``(16, members)``); outputs ``(2, speeds, 6, *members)``."""
+    """Run-up then run-down of one member; outputs ``(2, speeds, 6)``."""
 
     def step(carry, sched):
         y, phase = carry
@@ -96,7 +91,7 @@ def member_sweep(params, schedule, n_max: int, y0, rhs=rotor_rhs):
     return jnp.stack([up, down])
 
 
-def compiled(batch, speeds, config, n_max=None, rhs=rotor_rhs, layout="vmap"):
+def compiled(batch, speeds, config, n_max=None, rhs=rotor_rhs):
     """``(fn, args, compile_seconds)``: the AOT-compiled batched sweep and its inputs;
     ``fn(*args)`` returns ``(members, 2, speeds, 6)``."""
     Nb = np.asarray(batch.bearing.Nb)
@@ -105,28 +100,17 @@ def compiled(batch, speeds, config, n_max=None, rhs=rotor_rhs, layout="vmap"):
     sched = (np.asarray(speeds, np.float64), n_s.astype(np.int64), dt_s, n_r.astype(np.int64), dt_r)
     y0 = _common.start_states(batch, n_max)
     with jax.enable_x64(True):
-        if layout == "vmap":
-            fn = jax.jit(jax.vmap(lambda p, y: member_sweep(p, sched, n_max, y, rhs)))
-            args = (batch, y0)
-        elif layout == "members-last":
-            from dualrotor_jax._engine.batched import CPU_COMPILER_OPTIONS
-
-            fn = jax.jit(
-                lambda p, y: jnp.moveaxis(member_sweep(p, sched, n_max, y, rhs), -1, 0),
-                compiler_options=CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else None,
-            )
-            args = (batch, np.ascontiguousarray(np.asarray(y0).T))
-        else:
-            raise ValueError(f"layout: 'vmap' or 'members-last', got {layout!r}")
+        fn = jax.jit(jax.vmap(lambda p, y: member_sweep(p, sched, n_max, y, rhs)))
+        args = (batch, y0)
         t = time.perf_counter()
         exe = fn.lower(*args).compile()
         tc = time.perf_counter() - t
     return exe, args, tc
 
 
-def run(batch, speeds, config, n_max=None, rhs=rotor_rhs, layout="vmap"):
+def run(batch, speeds, config, n_max=None, rhs=rotor_rhs):
     """``(outputs (members, 2, speeds, 6), compile_s, run_s)``."""
-    exe, args, tc = compiled(batch, speeds, config, n_max, rhs, layout)
+    exe, args, tc = compiled(batch, speeds, config, n_max, rhs)
     with jax.enable_x64(True):
         t = time.perf_counter()
         out = jax.block_until_ready(exe(*args))
@@ -140,12 +124,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--members", type=int, default=8)
     ap.add_argument("--speeds", type=int, default=6)
-    ap.add_argument("--layout", default="vmap", choices=["vmap", "members-last"])
     args = ap.parse_args(argv)
     speeds = np.linspace(400.0, 1000.0, args.speeds)
     config = dj.SweepConfig(**_common.BENCH_CONFIG)
     batch = _common.make_batch(args.members)
-    out, tc, tr = run(batch, speeds, config, layout=args.layout)
+    out, tc, tr = run(batch, speeds, config)
     steps = _common.member_steps(args.members, _common.schedule(batch, speeds, config))
     print(f"plain JAX: compile {tc:.2f} s, run {tr:.2f} s, {steps / tr:.3e} member-steps/s")
     eng = _common.engine_outputs(dj.sweep(batch, speeds, config=config, thermal=False))

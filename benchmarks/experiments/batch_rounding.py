@@ -2,7 +2,7 @@
 
 Integrates one target member at different positions of batches of different sizes,
 beside companions with other speed ratios and roller numbers (so other steps), in
-both layouts, and says which results agree bitwise with the target alone through
+the vmapped layout, and says which results agree bitwise with the target alone through
 ``dj.sweep``. Then times what the invariance costs: a lone member with
 ``batch_invariant=False`` against the default (since #16's session 7 the same program
 but for the compiler options, so about 1x), and a 512-member shard with and without
@@ -41,7 +41,7 @@ import jax
 import numpy as np
 
 import dualrotor_jax as dj
-from dualrotor_jax._engine import batched
+from dualrotor_jax._engine import batched, programs
 from dualrotor_jax._engine.schedule import make_schedule
 
 CONFIG = dj.SweepConfig(settle_time=0.02, record_revolutions=4)
@@ -72,15 +72,13 @@ def invariance() -> None:
     target = dj.default_params(e1=4e-6)
     alone = dj.sweep(target, SPEEDS, config=CONFIG, thermal=False)
     rng = np.random.default_rng(1)
-    for n, pos, layout, threads in ((2, 1, "vmap", 1), (5, 0, "vmap", 1), (8, 7, "members-last", 1),
-                                    (9, 8, "members-last", 1), (16, 3, "members-last", 1),
-                                    (64, 40, "members-last", 2), (256, 0, "members-last", 1),
-                                    (512, 300, "members-last", 1)):
+    for n, pos, threads in ((2, 1, 1), (5, 0, 1), (8, 7, 1), (9, 8, 1), (16, 3, 1), (64, 40, 2), (256, 0, 1),
+                            (512, 300, 1)):
         batch = _companions(n, rng)
         batch[pos] = target
-        out = _run(batch, layout=layout, threads=threads)
+        out = _run(batch, threads=threads)
         same = all(np.array_equal(out[k][pos], alone[k].values) for k in ("dynamic_load", "amplitude_lp", "end_state"))
-        print(f"batch {n:3d} at {pos:3d}, {layout:12s} {threads} thread(s): bitwise equal to the member alone: {same}")
+        print(f"batch {n:3d} at {pos:3d}, {threads} thread(s): bitwise equal to the member alone: {same}")
     fast = dj.sweep(target, SPEEDS, config=CONFIG, thermal=False, batch_invariant=False)
     rel = float(np.max(np.abs(fast.dynamic_load - alone.dynamic_load) / alone.dynamic_load))
     print(f"batch_invariant=False: max relative difference in F_b {rel:.2g}")
@@ -95,15 +93,15 @@ def cost() -> None:
     print(f"one member: batch_invariant=False {steps / fast:.3g}, default {steps / pair:.3g} member-steps/s "
           f"({pair / fast:.2f}x the time)")
     members = [dj.default_params(e1=e) for e in np.linspace(3e-6, 6e-6, 512)]
-    options = dict(batched.CPU_COMPILER_OPTIONS)
+    options = dict(programs.CPU_COMPILER_OPTIONS)
     rates = {}
     for label, opts in (("without YNNPACK", options),
                         ("with YNNPACK", {k: v for k, v in options.items() if "ynn" not in k})):
-        batched.CPU_COMPILER_OPTIONS = opts
-        batched._COMPILED.clear()
+        programs.CPU_COMPILER_OPTIONS = opts
+        programs.PROGRAMS = programs.ProgramRegistry()
         rates[label] = 512 * steps / _best(lambda: _run(members, threads=1), repeat=2)
-    batched.CPU_COMPILER_OPTIONS = options
-    batched._COMPILED.clear()
+    programs.CPU_COMPILER_OPTIONS = options
+    programs.PROGRAMS = programs.ProgramRegistry()
     print("512 members, one thread: " + ", ".join(f"{k} {v:.3g} member-steps/s" for k, v in rates.items()))
 
 

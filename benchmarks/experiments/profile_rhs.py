@@ -119,7 +119,7 @@ def main(argv=None):
     print(f"\n   share of the Hertz power in one evaluation: {per['pow_engine_x**(10/9)'] / per['full vmapped rotor_rhs']:.0%}; "
           f"sin/cos: {per['3 sin + 3 cos'] / per['full vmapped rotor_rhs']:.0%}; rest (FMAs, sums, selects, divides): {max(rest, 0) / per['full vmapped rotor_rhs']:.0%}")
     print(f"   full evaluation: {floor_evals:.3e} member-evals/s = {floor_evals / 4:.3e} member-steps/s (before any loop overhead)")
-    print(f"   with the rsqrt9 power and a members-last layout (rest halved, as measured in rhs_variants T-*): "
+    print(f"   with the rsqrt9 power (rest halved): "
           f"~{best_evals:.3e} member-evals/s = ~{best_evals / 4:.3e} member-steps/s")
     res = {"machine": _common.machine_info(), "batch": B, "ops_per_member_eval": counts,
            "seconds_per_batched_eval": per, "floor_member_evals_per_s": floor_evals,

@@ -7,33 +7,14 @@ XLA:CPU fuses the whole Hertz chain (the inverse ninth root's Newton steps) into
 has 8 power chains per RK4 step instead of 4). Stacked into one array and reduced once
 (the package's way, :func:`dualrotor_jax._physics.bearing.bearing_force`), the power
 is evaluated once per roller. This script times one settle window (2000 steps at
-700 rad/s, default parameters) per formulation, layout and batch, one thread, all in
-one process, and checks that each formulation gives every member bitwise the same
-state in every layout and batch size (the engine's batch invariance).
+700 rad/s, default parameters) per formulation and batch (vmapped), one thread, all in one process, and checks
+that each formulation gives every member bitwise the same state in every batch
+size (the engine's batch invariance).
 
     .venv/bin/python benchmarks/experiments/roller_sum.py [--steps 2000]
 
-Formulations: ``two-sums`` (the package before), ``stacked`` (now), ``einsum`` (a
-batched dot over the rollers). Layouts: ``vmap`` (members first, one member's ODE
-vmapped) and ``members-last`` (one ODE over the batch, as the engine integrated 16
-members or more on the CPU before).
-
-What it showed (18 Dec 2026, 2-core Xeon with AVX-512, jax 0.10.2, idle, one pinned
-core, member-steps/s, the mean of two round-robin rounds; the numba scalar baseline runs
-at ~1.75e6):
-
-| batch | two sums, vmap | two sums, members last | stacked, vmap | stacked, members last | einsum, vmap | einsum, members last |
-|---:|---:|---:|---:|---:|---:|---:|
-| 2 | 6.3e5 | | 1.07e6 | | 6.3e5 | |
-| 16 | 8.7e5 | 8.6e5 | 1.55e6 | 8.4e5 | 1.19e6 | 1.22e6 |
-| 64 | 9.3e5 | 1.10e6 | 1.83e6 | 1.08e6 | 1.35e6 | 1.83e6 |
-| 512 | 9.7e5 | 1.16e6 | 1.9e6 | 1.11e6 | 1.43e6 | 1.81e6 |
-
-Stacked and vmapped is the fastest at every batch, so the engine now vmaps every
-batch (``batched.LAYOUTS``). The two sums and the stacked sum give every member the
-same end state in every layout and batch; the einsum does not (its members-last and
-vmapped programs round differently). The stacked sum changes results from the two
-sums by rounding only (1e-13 relative in F_b over a short sweep).
+Formulations: ``two-sums``, ``stacked`` (the package's), ``einsum`` (a batched dot
+over the rollers).
 """
 
 from __future__ import annotations
@@ -48,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import dualrotor_jax as dj
-from dualrotor_jax._engine.batched import CPU_COMPILER_OPTIONS
+from dualrotor_jax._engine.programs import CPU_COMPILER_OPTIONS
 from dualrotor_jax._engine.speed_scan import settle_window, start_state
 from dualrotor_jax._physics import bearing, rotor
 from dualrotor_jax._physics.trig import sincos
@@ -75,22 +56,20 @@ def _force(formulation):
 
 
 def _window():
-    def members_last(params, y, phase, n, dt):
+    def one(params, y, phase, n, dt):
         case = rotor.speed_case(params, 700.0, phase, 24)
         return settle_window(case, y, phase, n, dt)[0]
 
     def vmapped(params, y, phase, n, dt):
-        return jax.vmap(members_last)(params, y, phase, n, dt)
+        return jax.vmap(one)(params, y, phase, n, dt)
 
-    return {"vmap": vmapped, "members-last": members_last}
+    return {"vmap": vmapped}
 
 
 def _args(layout, b, p, y0, ph0, n_steps):
     pb = jax.tree.map(lambda x: jnp.broadcast_to(x, (b,) + jnp.shape(x)), p)
     n, dt = jnp.full((b,), float(n_steps)), jnp.full((b,), 2e-5)
-    if layout == "vmap":
-        return pb, jnp.broadcast_to(y0, (b, 16)), jnp.broadcast_to(ph0, (b, 3)), n, dt
-    return pb, jnp.broadcast_to(y0[:, None], (16, b)), jnp.broadcast_to(ph0[:, None], (3, b)), n, dt
+    return pb, jnp.broadcast_to(y0, (b, 16)), jnp.broadcast_to(ph0, (b, 3)), n, dt
 
 
 def measure(formulation, steps):
@@ -100,8 +79,7 @@ def measure(formulation, steps):
     jax.config.update("jax_enable_x64", True)
     p = dj.default_params()
     y0, ph0, _ = jax.jit(lambda pp: start_state(pp, 24))(p)
-    cases = [("vmap", 2), ("vmap", 16), ("vmap", 64), ("vmap", 512),
-             ("members-last", 16), ("members-last", 64), ("members-last", 512)]
+    cases = [("vmap", 2), ("vmap", 16), ("vmap", 64), ("vmap", 512)]
     rotor.bearing_force = _force(formulation)
     ends = []
     for layout, b in cases:
@@ -109,7 +87,7 @@ def measure(formulation, steps):
         a = _args(layout, b, p, y0, ph0, steps)
         exe = jax.jit(fn, compiler_options=CPU_COMPILER_OPTIONS).lower(*a).compile()
         out = np.asarray(jax.block_until_ready(exe(*a)))
-        ends.append(out if layout == "vmap" else out.T)
+        ends.append(out)
         best = float("inf")
         for _ in range(3):
             t = time.perf_counter()

@@ -86,7 +86,7 @@ def measure(variant: str, steps: int, label: str | None = None):
     import _common
 
     from dualrotor_jax._engine import speed_scan
-    from dualrotor_jax._engine.batched import CPU_COMPILER_OPTIONS
+    from dualrotor_jax._engine.programs import CPU_COMPILER_OPTIONS
     from dualrotor_jax._engine.rk4 import RK4
     from dualrotor_jax._physics import rotor
 
@@ -100,7 +100,7 @@ def measure(variant: str, steps: int, label: str | None = None):
 
     # one set of start states (the first b members of make_batch(n) are those of any
     # larger batch), so that the check below is about the window alone
-    start = jax.jit(lambda p: speed_scan.start_state(p, 24)).lower(_common.make_batch(max(BATCHES))).compile(
+    start = jax.jit(jax.vmap(lambda p: speed_scan.start_state(p, 24))).lower(_common.make_batch(max(BATCHES))).compile(
         CPU_COMPILER_OPTIONS)
     y_all, ph_all, _ = start(_common.make_batch(max(BATCHES)))
     ends = {}

@@ -1,9 +1,11 @@
 """Integrating a batch: the compiled run-up / run-down of many members at once.
 
 A batch is integrated by :func:`~dualrotor_jax._engine.speed_scan.member_sweep`
-vmapped over its members under one ``jit`` (:data:`LAYOUTS`), compiled once per shape
-(members per shard, number of speeds, roller padding) and split into shards over
-threads, by default one per core the process may run on.
+vmapped over its members under one ``jit``, compiled once per shape (members per
+shard, number of speeds, roller padding) and split into shards over threads, by
+default one per core the process may run on. A member's arithmetic is the same in
+a vmap of any size, a vmap of one included (the roller pitch is computed behind a
+barrier, :func:`~dualrotor_jax._physics.bearing.roller_geometry`).
 
 Two programs per shape, so that threads cannot hang. The run-up's start (the gravity
 equilibrium, :func:`~dualrotor_jax._engine.speed_scan.start_state`) is a Newton
@@ -24,7 +26,6 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from .._params.batch import pad_batch
@@ -37,39 +38,24 @@ from .speed_scan import member_sweep, speed_outputs, start_state
 from .schedule import WINDOWS
 from .orders import tracked_orders
 
-__all__ = ["integrate_batch", "default_threads", "available_cores", "LAYOUTS"]
+__all__ = ["integrate_batch", "default_threads", "available_cores"]
 
-#: Number of times the batched sweep has been traced (one per compiled study shape).
-TRACE_COUNT = 0
-
-#: Number of calls of :func:`integrate_batch` (tests check that thermal-only work
-#: integrates nothing).
-EXECUTION_COUNT = 0
-
-
-def _integrate_program(params: Params, schedule, carry, n_max: int, amplitude_bound: float, layout: str,
+def _integrate_program(params: Params, schedule, carry, n_max: int, amplitude_bound: float,
                        reports: bool = False, orders: tuple = ()):
     # ``reports`` is static: a program with progress callbacks is traced and cached
     # apart from the one without (which stays exactly the program it always was).
-    # ``carry``: the run-up's start, members last (from :func:`_start_program`).
-    global TRACE_COUNT
-    TRACE_COUNT += 1
+    # ``carry``: the run-up's start, members first (from :func:`_start_program`).
     with progress.tracing_reports(reports):
-        if layout == "vmap":  # members first: one member's ODE, vmapped (its own schedule)
-            y0, phase0, status0 = carry
-            axes = (None,) + (1,) * (len(schedule) - 1)  # speeds shared; windows per member
-            # one member's sweep traced once by jit, then batched as a jaxpr: diffrax's
-            # and equinox's Python runs once with plain tracers, not under vmap's
-            # (a new shape's trace 2.5 -> 2.2 s, lowering 0.56 -> 0.21 s; the same program's
-            # results, bitwise)
-            return jax.vmap(jax.jit(lambda p, s, c: member_sweep(p, s, n_max, amplitude_bound, orders, carry=c)),
-                            in_axes=(0, axes, 0))(params, schedule, (y0.T, phase0.T, status0))
-        out = member_sweep(params, schedule, n_max, amplitude_bound, orders, carry=carry)  # (2, speeds[, orders], members)
-        return tuple(jnp.moveaxis(v, -1, 0) for v in out)
+        axes = (None,) + (1,) * (len(schedule) - 1)  # speeds shared; windows per member
+        # one member's sweep traced once by jit, then batched as a jaxpr: diffrax's
+        # and equinox's Python runs once with plain tracers, not under vmap's
+        return jax.vmap(jax.jit(lambda p, s, c: member_sweep(p, s, n_max, amplitude_bound, orders, carry=c)),
+                        in_axes=(0, axes, 0))(params, schedule, carry)
 
 
 def _start_program(params: Params, n_max: int):
-    return start_state(params, n_max)
+    """The run-up's start of every member (members first)."""
+    return jax.vmap(lambda p: start_state(p, n_max))(params)
 
 
 #: Start-state executions (LAPACK custom calls) run one at a time, in every thread
@@ -78,40 +64,12 @@ def _start_program(params: Params, n_max: int):
 _START_LOCK = threading.Lock()
 
 
-#: The layouts a batch can be integrated in: ``"vmap"`` (members first: one member's
-#: ODE, vmapped), the default, and ``"members-last"`` (one ODE over the batch, each state
-#: component a row over the members), kept for benchmarks (a private seam). Since the
-#: roller sum is one reduction (:func:`~dualrotor_jax._physics.bearing.bearing_force`)
-#: the vmapped program is the faster at every batch measured on the CPU: 1.46x members
-#: last at 64 members and 1.53x at 512, one thread, the package's windows
-#: (``benchmarks/README.md``, #16; the settle step alone:
-#: ``benchmarks/experiments/roller_sum.py``). The two round the window statistics
-#: differently (by an ulp: the end states agree bitwise), so a study never mixes them.
-#: A vmap of *one* member rounds as any other vmap (the roller pitch is computed behind
-#: a barrier, :func:`~dualrotor_jax._physics.bearing.roller_geometry`; until #16 a lone
-#: member ran beside a copy of itself, 1.5x its time).
-LAYOUTS = ("vmap", "members-last")
-
-#: Members-last shards hold a multiple of :data:`SHARD_LANES` members and at least
-#: :data:`MIN_SHARD_MEMBERS` (padded with copies of the last member, dropped after).
-#: With these shapes (and :data:`CPU_COMPILER_OPTIONS`) every member's arithmetic is
-#: the same whatever its shard's size and its position in it: XLA vectorises the
-#: member axis in whole 8-lane vectors, never a scalar remainder loop or the scalar
-#: code it emits for a few members, which round differently (``tests/test_sweep.py``;
-#: ``benchmarks/experiments/batch_rounding.py``).
-SHARD_LANES = 8
-MIN_SHARD_MEMBERS = 16
-
-
-#: Members per thread below which a batch is not split: vmapped shards of any size
-#: round alike, and two threads pay off from two members (one settle-heavy sweep on
-#: 2 cores: 1.35x one thread at 4 members, 1.6x at 10, 1.7x at 20; two lone members
-#: on two threads against both in one vmap: see ``benchmarks/README.md``).
+#: Members per thread below which a batch is not split: shards of any size round
+#: alike, and two threads pay off from two members.
 MIN_MEMBERS_PER_THREAD = 1
 
 #: Larger batches are integrated in shards of at most this many members, one after
-#: another on each thread: the step's working set then stays in cache (members last,
-#: batch 4096 in one piece: 1.2e6 member-steps/s against 1.8e6 at 512, one core).
+#: another on each thread, so that the step's working set stays in cache.
 MAX_MEMBERS_PER_SHARD = 512
 
 def available_cores() -> int:
@@ -139,7 +97,7 @@ def default_threads() -> int:
     return n
 
 
-def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str, orders: tuple = (),
+def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, orders: tuple = (),
                        batch_invariant: bool = True, programs: ProgramRegistry | None = None):
     """``(start, sweep)``: the compiled start-state and batched-sweep programs for a
     shard's shape, from ``programs`` (compiled once per shape and backend, shared by
@@ -156,12 +114,12 @@ def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float,
                              static=(str(treedef), n_max), options=options, announce=progress.compiling())
 
     def program(xs, sched, carry):
-        return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound, layout,
+        return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound,
                                   reports, orders)
 
     # progress callbacks (``reports``) cannot be cached: compiled afresh each process
     sweep = programs.compile("sweep", program, (leaves, traces.spec(tuple(sched)), traces.spec(start.out_info)),
-                             static=(str(treedef), n_max, amplitude_bound, layout, orders, reports), options=options,
+                             static=(str(treedef), n_max, amplitude_bound, "vmap", orders, reports), options=options,
                              cached=not reports, announce=progress.compiling())
     return _on_leaves(start), _on_leaves(sweep)
 
@@ -180,14 +138,9 @@ class _on_leaves:  # noqa: N801 - used as a function
         return self.compiled.as_text()
 
 
-def shard_size(size: int, n: int, layout: str) -> int:
-    """Members per shard for ``size`` members split ``n`` ways: ``vmap``, an equal
-    share (a vmap of one rounds like any other, :data:`LAYOUTS`); members last, a
-    multiple of :data:`SHARD_LANES`, at least :data:`MIN_SHARD_MEMBERS`."""
-    per = -(-size // n)
-    if layout == "vmap":
-        return per
-    return max(MIN_SHARD_MEMBERS, -(-per // SHARD_LANES) * SHARD_LANES)
+def shard_size(size: int, n: int) -> int:
+    """Members per shard for ``size`` members split ``n`` ways: an equal share."""
+    return -(-size // n)
 
 
 def _shards(batch: Params, sched: tuple, per: int) -> list[tuple[Params, tuple]]:
@@ -211,7 +164,6 @@ def integrate_batch(
     *,
     n_max: int | None = None,
     threads: int | None = None,
-    layout: str | None = None,
     min_members_per_thread: int = MIN_MEMBERS_PER_THREAD,
     orders: tuple | None = None,
     batch_invariant: bool = True,
@@ -225,7 +177,7 @@ def integrate_batch(
 
     ``threads`` (default :func:`default_threads`: every core of the process): the
     batch is split into equal shards (at least ``min_members_per_thread`` members
-    each, at most :data:`MAX_MEMBERS_PER_SHARD`, rounded up by :func:`shard_size`),
+    each, at most :data:`MAX_MEMBERS_PER_SHARD`),
     integrated concurrently by that many threads with one compiled program. A
     member's result is bitwise the same in every batch, whatever its size, split and
     the member's position, companions and their steps (tested).
@@ -233,8 +185,7 @@ def integrate_batch(
     ``batch_invariant`` (default True): XLA's YNNPACK fusions are off (they round the
     roller sums of shards above ~200 members differently). ``False`` turns them on,
     faster there, with results that agree with the invariant ones to rounding only.
-    ``layout`` (:data:`LAYOUTS`; default ``"vmap"``) and ``min_members_per_thread`` are
-    private seams for the tests and benchmarks.
+    ``min_members_per_thread`` is a private seam for the tests and benchmarks.
 
     ``orders`` (default: :func:`~dualrotor_jax._engine.orders.tracked_orders` of
     ``config.orders``, i.e. 1xLP, 1xHP and the user's) are the orders tracked in the
@@ -246,8 +197,6 @@ def integrate_batch(
     (:class:`~dualrotor_jax._study.executor.LocalExecutor`); progress reports then
     count each finished speed that many times.
     """
-    global EXECUTION_COUNT
-    EXECUTION_COUNT += 1
     n_max = int(np.max(batch.bearing.Nb)) if n_max is None else int(n_max)
     threads = default_threads() if threads is None else int(threads)
     if threads < 1:
@@ -256,17 +205,13 @@ def integrate_batch(
     sched = (np.asarray(schedule["speeds"], np.float64),) + tuple(
         np.asarray(schedule[k], np.float64) for k in WINDOWS  # (speeds, members)
     )
-    layout = "vmap" if layout is None else layout
-    if layout not in LAYOUTS:
-        raise ValueError(f"layout: {layout!r} is not 'vmap' or 'members-last'.")
     n = max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD))
-    shards = _shards(batch, sched, shard_size(size, n, layout))
+    shards = _shards(batch, sched, shard_size(size, n))
     orders = tracked_orders(config.orders) if orders is None else tuple(orders)
-    start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), layout, orders,
+    start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), orders,
                                       batch_invariant)
-    # callbacks per speed: one per member of a vmapped shard (padding copies too), one
-    # per members-last shard
-    per_shard = len(jax.tree.leaves(shards[0][0])[0]) if layout == "vmap" else 1
+    # callbacks per speed: one per member of a shard (padding copies too)
+    per_shard = len(jax.tree.leaves(shards[0][0])[0])
     with progress.chunk_weight(per_shard * len(shards), chunks):
         outs = _execute(start, sweep, shards, threads)
     return {

@@ -54,12 +54,6 @@ class Forced(eqx.Module):
 class RK4(AbstractSolver):
     """Classical 4th-order Runge-Kutta method (4 stages, fixed step only).
 
-    ``until`` (optional; members last, shape ``(*batch,)``): each member's own step
-    count. A window of a batch then runs to the largest; a member's step from
-    ``t0 >= until`` leaves its state as it is (a select, so its steps before are
-    exactly those it would take alone), so that members of one batch can take
-    different numbers of steps of different sizes.
-
     ``forcing`` (optional, static): ``forcing(t, args)``, a function of time alone
     that the vector field needs, evaluated at an array of times ``t`` (a pytree of
     arrays with ``t``'s axis first). The state is then a :class:`Forced` (start it
@@ -68,7 +62,7 @@ class RK4(AbstractSolver):
     for the next step's stages, where the field would evaluate it in every stage.
     Carried in the state, the values reach the stages as inputs: XLA:CPU would
     otherwise recompute an elementwise function (the sines and cosines of the
-    sweep's phases) inside every kernel that uses it, one per stage or more (#16).
+    sweep's phases) inside every kernel that uses it, one per stage or more.
     The values are those of the forcing at each stage's time, exactly as a field
     evaluating it itself would see, for steps of one unit (the next step's stage
     times are ``t1 + STAGE_TIMES``): use it with
@@ -76,7 +70,6 @@ class RK4(AbstractSolver):
     window does.
     """
 
-    until: jax.Array | None = None
     forcing: Callable | None = eqx.field(static=True, default=None)
 
     term_structure: ClassVar = AbstractTerm
@@ -117,12 +110,6 @@ class RK4(AbstractSolver):
         """The forcing at the stage times of a step from ``t0`` (a window's start)."""
         return self.forcing(t0 + jnp.asarray(STAGE_TIMES, jnp.result_type(t0)), args)
 
-    def _held(self, t0, y1, y0):
-        """``y1``, except where a member's own steps are done (``t0 >= until``)."""
-        if self.until is None:
-            return y1
-        return jax.tree.map(lambda a, b: jnp.where(t0 < self.until, a, b), y1, y0)
-
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         del solver_state, made_jump
         if self.forcing is None:
@@ -130,7 +117,6 @@ class RK4(AbstractSolver):
         else:
             y, _ = self._stages(terms, t0, t1, y0.y, args, forcing=y0.forcing)
             y1 = Forced(y, self._next_forcing(t1, y0.forcing, args))
-        y1 = self._held(t0, y1, y0)
         return y1, None, dict(y0=y0, y1=y1), None, RESULTS.successful
 
     def func(self, terms, t0, y0, args):
@@ -165,5 +151,4 @@ class TallyRK4(RK4):
             f0, rate = self.tally_rate(t0, y, (args, _at_stage(forcing, 0)))
             y1, _ = self._stages(terms, t0, t1, y, args, f0=f0, forcing=forcing)
             out = Forced((y1, tally + rate), self._next_forcing(t1, forcing, args))
-        out = self._held(t0, out, y0)
         return out, None, dict(y0=y0, y1=out), None, RESULTS.successful

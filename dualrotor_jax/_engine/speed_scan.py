@@ -13,18 +13,13 @@ inside a window is counted in steps (``tau = t / dt``), so that the step count i
 exact (``t1 = n`` and ``dt0 = 1`` are exact in floating point, where summing a
 decimal ``dt`` thousands of times would drift from ``t1`` and add a sliver step).
 
-Batches. Every member of a batch shares the speed grid, and each takes its own steps
-(its own step rule, ``_engine/schedule.py``). The same functions integrate one member
-(state ``(16,)``, what the engine vmaps over a batch, ``_engine/batched.py``) or a
-whole batch as *one* ODE whose state has shape ``(16, *batch)``, members last, each
-state component a row over the members (the layout the engine used from 16 members
-until the roller sum became one reduction, and the vmapped program the faster one on
-the CPU at every batch: ``benchmarks/experiments/roller_sum.py``). Members stay
-independent: no operation mixes them (checked bitwise across batch sizes, positions
-and thread splits in ``tests/test_sweep.py``). Where members' step counts differ, a
-window runs to the largest and a member whose own steps are done is held
-(:class:`RK4`'s ``until``, or the vmapped loop's select): its steps are those it
-takes alone.
+Batches. The functions here integrate one member (state ``(16,)``); the engine
+vmaps them over a batch (``_engine/batched.py``). Every member of a batch shares the
+speed grid, and each takes its own steps (its own step rule,
+``_engine/schedule.py``): where members' step counts differ, the vmapped loop runs to
+the largest and holds a member whose own steps are done, so its steps are those it
+takes alone. Members stay independent: no operation mixes them (checked bitwise
+across batch sizes, positions and thread splits in ``tests/test_sweep.py``).
 """
 
 from __future__ import annotations
@@ -105,9 +100,8 @@ def unbalance_forcing(tau, args):
 
     Computed once per step and carried to the next step's stages, where XLA had
     recomputed them in every kernel that used them: 1.05-1.6x the settle step's speed,
-    depending on the batch (``benchmarks/experiments/step_kernels.py``, #16). The cage
-    angle's sine and cosine are
-    not carried but computed where the bearing rotates into the cage frame: carried,
+    depending on the batch (``benchmarks/experiments/step_kernels.py``). The cage
+    angle's sine and cosine are not carried but computed where the bearing rotates into the cage frame: carried,
     they reached that rotation as loaded inputs whose multiply-adds LLVM contracted
     into FMAs differently for a lone member than in a batch (an ulp per step, found
     with ``--xla_cpu_max_isa=AVX``, which has no FMA), and a member would no longer
@@ -128,7 +122,7 @@ def state_field(tau, y, args):
 
 
 def _record_integrands(tau, y, case, dt, trig=None):
-    """:func:`state_field` at step time ``tau`` and state ``y`` (shape ``(16, *batch)``),
+    """:func:`state_field` at step time ``tau`` and state ``y`` (shape ``(16,)``),
     and the record window's integrands there, times ``dt``: Fx, Fy, Fx^2, Fy^2, x1, y1, x1^2, y1^2, x2, y2,
     x2^2, y2^2 and the loaded rollers (Eq. 3), and the six signals of order tracking
     ``(x1, y1, x2, y2, Fx, Fy)``. ``trig``: the unbalance angles' sines and cosines
@@ -195,15 +189,10 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
     ``solver``: ``RK4(forcing=unbalance_forcing)`` by default (the unbalance angles'
     sines and cosines computed once per step and carried to the next one's stages; the
     record window passes a :class:`TallyRK4` with the same forcing; a solver without a
-    forcing integrates with every stage computing them itself). ``n_steps`` and ``dt`` may be arrays
-    over members (members last): the window then runs to the largest count, each
-    member held after its own (the solver's ``until``). The solution's ``ys`` are the
-    field's states (the forcing the solver carried is dropped)."""
+    forcing integrates with every stage computing them itself). The solution's ``ys``
+    are the field's states (the forcing the solver carried is dropped)."""
     solver = RK4(forcing=unbalance_forcing) if solver is None else solver
-    per_member = jnp.ndim(n_steps) > 0
-    if per_member:
-        solver = eqx.tree_at(lambda s: s.until, solver, n_steps, is_leaf=lambda x: x is None)
-    t0 = jnp.zeros((), jnp.result_type(dt)) if per_member else jnp.zeros_like(dt)
+    t0 = jnp.zeros_like(dt)
     args = (case, dt)
     if solver.forcing is not None:
         y0 = Forced(y0, solver.stage_forcing(t0, args))
@@ -211,7 +200,7 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
         diffrax.ODETerm(field),
         solver,
         t0=t0,
-        t1=jnp.max(n_steps) if per_member else n_steps,
+        t1=n_steps,
         dt0=None,  # steps of 1 (UnitSteps): no traced dt0, whose check is a host callback
         y0=y0,
         args=args,
@@ -228,13 +217,11 @@ def solve_window(field, y0, n_steps, dt, case, *, saveat=None, solver=None):
 
 
 def _window(field, y0, n_steps, dt, case, solver=None):
-    """``(end state, steps, failed)``; steps per member (its own count, or fewer where
-    the window failed)."""
+    """``(end state, steps, failed)``; steps: the window's count, or fewer where it
+    failed."""
     sol = solve_window(field, y0, n_steps, dt, case, solver=solver)
     failed = sol.result != diffrax.RESULTS.successful
     steps = sol.stats["num_steps"]
-    if jnp.ndim(n_steps) > 0:
-        steps = jnp.minimum(steps, n_steps.astype(steps.dtype))
     return jax.tree.map(lambda ys: ys[-1], sol.ys), steps, failed
 
 
@@ -243,7 +230,7 @@ def _record_window(y, zeros, n_half, dt_record, case, orders):
     integrals (window statistics, then the order states of :mod:`.orders`) by the
     trapezoidal rule over the RK4 steps: :func:`record_tally`'s rectangle sums, plus
     half a step of the integrand at the end, minus half a step of it at the start
-    (where a member's steps are done, its end is its own last step)."""
+    """
     rate = record_tally(orders)
     solver = TallyRK4(tally_rate=rate, forcing=unbalance_forcing)
     (y_end, tally), steps, fail = _window(_record_field, (y, zeros), n_half, dt_record, case, solver)
@@ -332,22 +319,12 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
 
 
 def start_state(params: Params, n_max: int):
-    """The run-up's initial carry: gravity equilibrium at rest, phases 0, status.
-
-    For a batch (leaves of shape ``(members,)``) the equilibrium is solved per member
-    (``vmap``: a Newton iteration with per-member linear solves) and returned members
-    last: state ``(16, members)``, phases ``(3, members)``, status ``(members,)``.
-    """
-    batch = params.batch_shape
-    if batch == ():
-        y0, ok = gravity_equilibrium(params, n_max)
-    else:
-        if len(batch) != 1:
-            raise ValueError(f"start_state: expected one member axis, got leaf shape {batch}.")
-        y0, ok = jax.vmap(lambda p: gravity_equilibrium(p, n_max))(params)
-        y0 = y0.T
+    """The run-up's initial carry of one member: gravity equilibrium at rest (state
+    ``(16,)``), phases 0 (``(3,)``), status (the ``NO_EQUILIBRIUM`` bit where the
+    Newton iteration failed)."""
+    y0, ok = gravity_equilibrium(params, n_max)
     status0 = jnp.where(ok, 0, int(Status.NO_EQUILIBRIUM)).astype(jnp.int32)
-    return y0, jnp.zeros((3,) + batch, y0.dtype), status0
+    return y0, jnp.zeros((3,), y0.dtype), status0
 
 
 def run_branch(params: Params, schedule, n_max: int, amplitude_bound: float, carry, orders=()):
@@ -367,18 +344,17 @@ def speed_outputs(orders=()) -> tuple[str, ...]:
 
 
 def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, orders=(), carry=None):
-    """Run-up then run-down of one member or of a whole batch, as one ODE (pure).
+    """Run-up then run-down of one member (pure; the engine vmaps it over a batch).
 
     Parameters
     ----------
     params : Params
-        One member (scalar leaves) or a batch (leaves of shape ``(members,)``).
+        One member (scalar leaves).
     schedule : tuple of arrays over speeds
         ``(omega1 [rad/s], n_settle, dt_settle [s], n_record, dt_record [s])`` in
-        increasing speed order; the windows per member (shape ``(speeds, *batch)``),
-        step counts as floats.
+        increasing speed order (shape ``(speeds,)``), step counts as floats.
     n_max : int (static)
-        Roller padding, at least the batch's largest ``Nb``.
+        Roller padding, at least the member's ``Nb``.
     amplitude_bound : float (static)
         RMS amplitude (m) above which a member is marked failed.
     orders : tuple of (p, q) (static)
@@ -390,11 +366,10 @@ def member_sweep(params: Params, schedule, n_max: int, amplitude_bound: float, o
 
     Returns
     -------
-    tuple of arrays of shape ``(2, n_speeds, *batch)``
+    tuple of arrays of shape ``(2, n_speeds)``
         :func:`speed_outputs`, direction ``0 = up``, ``1 = down``, both in
-        increasing speed order; members last. ``end_state`` has shape
-        ``(2, n_speeds, 19, *batch)`` (:data:`END_STATE`), the order outputs
-        ``(2, n_speeds, orders, *batch)``.
+        increasing speed order. ``end_state`` has shape ``(2, n_speeds, 19)``
+        (:data:`END_STATE`), the order outputs ``(2, n_speeds, orders)``.
     """
     carry = start_state(params, n_max) if carry is None else carry
     # run-up then run-down as one scan over the speeds there and back (one compiled

@@ -14,10 +14,9 @@ angles are computed once per member (:func:`roller_geometry`); each evaluation
 needs one sin/cos pair of the cage angle (angle addition rotates ``(X, Y)`` into
 the cage frame).
 
-Layout: the roller axis is the *leading* axis, and any member axes follow it
-(``(n_max, *batch)``), so that the same code evaluates one member (``X`` a
-scalar) or a whole batch at once (``X`` of shape ``batch``, members last: the
-layout the batched sweep integrates in, see :mod:`.._engine.speed_scan`).
+Layout: the roller axis is the *leading* axis (``(n_max,)`` for one member, the
+layout the sweep integrates and ``vmap``-s over its members, see
+:mod:`.._engine.speed_scan`).
 """
 
 from __future__ import annotations
@@ -152,7 +151,7 @@ def bearing_force(X, Y, cage_angle, Kb, delta0, rollers: RollerGeometry) -> tupl
     # Kb scales each sum after the reduction: ``Kb * sum(...)`` lets XLA fuse the
     # reduction into the multiply's loop, which evaluates it once per *output*
     # element, i.e. every roller's power twice and the cage angle's sine and cosine
-    # in every roller's term (1.6x the step's time at 64-512 members, #16).
+    # in every roller's term.
     fu, fv = jnp.sum(jnp.stack([p * rc, p * rs], axis=1), axis=0)
     fu, fv = Kb * fu, Kb * fv
     Fx = fu * c - fv * s

@@ -1,8 +1,8 @@
 """The 8-DOF dual-rotor equations of motion, Eq. (1a)-(1h), and the gravity
 equilibrium a run-up starts from.
 
-State ``y = (q, dq/dt)``, shape ``(16, *batch)`` (members last: one member or a
-whole batch evaluated by the same code), with ``q = (x1, y1, theta_x, theta_y, x2, y2, phi_x, phi_y)``
+State ``y = (q, dq/dt)``, shape ``(16,)`` for one member (the sweep ``vmap``-s
+over its members), with ``q = (x1, y1, theta_x, theta_y, x2, y2, phi_x, phi_y)``
 (m, m, rad, rad, m, m, rad, rad): index 1 is the LP (inner) rotor, 2 the HP (outer)
 rotor. x is vertical; gravity acts as ``-m g`` on x1 and x2. The unbalance and cage
 angles are carried as continuous phases (docs/model.md section 1): at local time ``t``

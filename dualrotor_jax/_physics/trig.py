@@ -1,10 +1,8 @@
 """``sincos``: sine and cosine of the continuous phases, cheap on vector hardware.
 
 Every evaluation of Eq. (1) needs the sine and cosine of three phases (the two
-unbalance angles and the cage angle, Eq. 1-2); in the batched sweep each is a
-vector over the members. XLA:CPU's float64 ``sin``/``cos`` are general-purpose
-and were measured to dominate the members-last step (``benchmarks/README.md``).
-This version shares one range reduction between sine and cosine and uses only
+unbalance angles and the cage angle, Eq. 1-2). XLA:CPU's float64 ``sin``/``cos``
+are general-purpose and dear in the step. This version shares one range reduction between sine and cosine and uses only
 multiply-adds and selects, which vectorise.
 
 Range reduction (Cody-Waite, fdlibm's three-part ``pi/2``): ``x = k pi/2 + r`` with
