@@ -26,6 +26,17 @@ def default_sweep_coarse():
     return dj.sweep(dj.default_params(), COARSE_SPEEDS, thermal=False)
 
 
+@pytest.fixture
+def compiled_programs(monkeypatch):
+    """A fresh registry of the package's compiled programs for one test: what the
+    test compiled (``len``, ``stats``), as a new process would start."""
+    from dualrotor_jax._engine import programs
+
+    registry = programs.ProgramRegistry()
+    monkeypatch.setattr(programs, "PROGRAMS", registry)
+    return registry
+
+
 def pytest_collection_modifyitems(config, items):
     """``slow`` tests run only when asked for (``pytest -m slow``): the default suite
     stays within the CI budget, as pyproject.toml's marker says."""

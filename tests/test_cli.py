@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import dualrotor_jax as dj
-from dualrotor_jax._engine import batched as _sweep
 from dualrotor_jax._cli.main import main
 
 TINY = """
@@ -95,14 +94,13 @@ BAD = {
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
-def test_bad_study_files_give_one_error_line_before_compiling(case, tmp_path, capsys):
+def test_bad_study_files_give_one_error_line_before_compiling(case, tmp_path, capsys, compiled_programs):
     text, match = BAD[case]
     path = tmp_path / "bad.toml"
     path.write_text(text)
-    before = _sweep.TRACE_COUNT
     assert main(["run", str(path), "-o", str(tmp_path / "x.h5"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("dualrotor: error:") and len(err.splitlines()) == 1
     assert match in err
-    assert _sweep.TRACE_COUNT == before
+    assert not len(compiled_programs)
     assert not (tmp_path / "x.h5").exists()

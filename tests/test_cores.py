@@ -67,15 +67,15 @@ def test_concurrent_512_member_executions_finish():
 
 
 def test_the_concurrent_program_holds_no_custom_call():
-    """The sweep program, which shards run concurrently, has no custom call (no
-    LAPACK, no host callback); the start-state program, run one at a time, holds
-    the batched linear solves."""
+    """The speed scan's segment program, which shards run concurrently, has no custom
+    call (no LAPACK, no host callback); the start-state program, run one at a time,
+    holds the batched linear solves."""
     with jax.enable_x64(True):
         batch = dj.stack_params([dj.default_params()] * 8)
         config = dj.SweepConfig(settle_time=0.0, record_revolutions=1)
         schedule = make_schedule(batch, np.array([400.0, 410.0, 420.0, 430.0, 440.0]), config)
         sched = tuple(np.asarray(schedule[k], np.float64) for k in ("speeds", "n_settle", "dt_settle", "n_record", "dt_record"))
-        start, sweep = batched._compiled_programs(batch, sched, 24, float(config.amplitude_bound), "vmap")
+        start, sweep = batched._compiled_programs(batch, sched, 24, float(config.amplitude_bound))
     assert "custom-call" not in sweep.as_text()
     assert "custom-call" in start.as_text()  # the check can see one
 

@@ -15,7 +15,6 @@ from hypothesis import strategies as st
 
 import dualrotor_jax as dj
 from dualrotor_jax._cli.main import main
-from dualrotor_jax._engine import batched
 from dualrotor_jax._engine.schedule import check_speeds, make_schedule
 from dualrotor_jax._params.bounds import BOUNDS
 from dualrotor_jax._study.definition import PLOTTABLE
@@ -104,14 +103,13 @@ def test_speeds_with_units_everywhere_speeds_are_read():
         parse_study({"speeds": {"values": [400, "500 1/s"]}}, "s.toml")
 
 
-def test_point_refuses_bad_speeds_and_boolean_params_before_compiling(capsys):
-    before = batched.TRACE_COUNT
+def test_point_refuses_bad_speeds_and_boolean_params_before_compiling(capsys, compiled_programs):
     for args, match in ((["--speed", "100 1/s"], "ambiguous"), (["--speed", "675", "--param", "lam=true"], "boolean"),
                         (["--speed", "675", "--param", "delta0=10"], "physical bounds")):
         assert main(["point", *args]) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith("dualrotor: error:") and match in err and len(err.splitlines()) == 1
-    assert batched.TRACE_COUNT == before
+    assert not len(compiled_programs)
 
 
 # -- physical bounds ---------------------------------------------------------------------
@@ -174,14 +172,13 @@ def test_a_billion_speeds_and_a_huge_grid_are_refused_in_milliseconds():
     assert time.perf_counter() - t0 < 2.0
 
 
-def test_windows_of_too_many_steps_are_refused_before_compiling():
+def test_windows_of_too_many_steps_are_refused_before_compiling(compiled_programs):
     study = dj.define_study({}, SPEEDS, config=dj.SweepConfig(max_dt=1e-12))
     with pytest.raises(dj.InputError, match="steps in one window"):
         runtime_estimate(study)
-    before = batched.TRACE_COUNT
     with pytest.raises(dj.InputError, match="steps in one window"):
         dj.run_study(study)
-    assert batched.TRACE_COUNT == before
+    assert not len(compiled_programs)
 
 
 def test_the_runtime_estimate_counts_the_steps_the_run_takes():
@@ -214,17 +211,16 @@ def test_the_runtime_estimate_runs_the_chunks_as_the_threads_do():
     assert runtime_estimate(paper).members == plan_study(paper).n_members == 19
 
 
-def test_a_long_study_says_so_before_it_starts(tmp_path, capsys):
+def test_a_long_study_says_so_before_it_starts(tmp_path, capsys, compiled_programs):
     """The paper's study (19 members, 101 speeds) prints its estimate, then is refused
     (its output exists) before anything is compiled."""
     out = tmp_path / "x.h5"
     out.write_text("an earlier file")
-    before = batched.TRACE_COUNT
     assert main(["run", str(ROOT / "studies" / "paper.toml"), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "dynamic member(s) x 101 speeds" in err and "estimated" in err and "an estimate" in err
     assert "exists; pass --force" in err.splitlines()[-1]
-    assert batched.TRACE_COUNT == before and out.read_text() == "an earlier file"
+    assert not len(compiled_programs) and out.read_text() == "an earlier file"
 
 
 def test_unknown_plot_variables_are_refused_before_running():

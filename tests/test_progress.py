@@ -1,10 +1,13 @@
-"""Progress that tells the truth, and logging: the compile as its own phase, then every
-speed of a one-chunk study, in a non-terminal stream such as a notebook's; off by
-default; the same numbers with and without it; the log says what ran and where the
-file went, and stays silent unless asked."""
+"""Progress that tells the truth, and logging: the compile as its own phase, then the
+speeds as the segments of the speed scan finish (no host callback, so with the
+compilation cache on too); in a notebook a bar, off a terminal a start line with the
+estimate and lines at least every ``LINE_INTERVAL_S``; off by default; the same
+numbers with and without it, and the segments bitwise one scan; the log says what
+ran and where the file went, and stays silent unless asked."""
 
 import io
 import logging
+import re
 import sys
 
 import jax
@@ -14,10 +17,13 @@ import xarray as xr
 
 import dualrotor_jax as dj
 from dualrotor_jax._cli.main import main
-from dualrotor_jax._engine import progress as engine_progress
-from dualrotor_jax._engine.speed_scan import member_sweep
-from dualrotor_jax._engine.schedule import make_schedule
+from dualrotor_jax._engine.batched import integrate_batch
+from dualrotor_jax._engine.programs import compiler_options
+from dualrotor_jax._engine.schedule import WINDOWS, make_schedule
+from dualrotor_jax._engine.speed_scan import member_sweep, speed_outputs
+from dualrotor_jax._engine.orders import tracked_orders
 from dualrotor_jax._params.batch import as_batch
+from dualrotor_jax._study import progress as study_progress
 
 SPEEDS = [400.0, 450.0, 500.0]
 CHEAP = dj.SweepConfig(settle_time=0.1, record_revolutions=5)
@@ -31,43 +37,68 @@ class NotebookStream(io.StringIO):
         return False
 
 
-@pytest.fixture(scope="module")
-def shown():
+def _captured(run, monkeypatch, *, notebook: bool):
+    monkeypatch.setattr(study_progress, "in_notebook", lambda: notebook)
+    monkeypatch.setattr(study_progress, "BAR_INTERVAL_S", 0.0)  # every report drawn
     stream = NotebookStream()
-    real, sys.stderr = sys.stderr, stream
-    try:
-        result = dj.run_study(GRID, SPEEDS, config=CHEAP, progress=True)
-    finally:
-        sys.stderr = real
-    return result, stream.getvalue()
+    monkeypatch.setattr(sys, "stderr", stream)
+    return run(), stream.getvalue()
 
 
-def test_a_one_chunk_study_shows_compile_then_every_speed(shown):
+@pytest.fixture
+def notebook(monkeypatch):
+    return lambda run: _captured(run, monkeypatch, notebook=True)
+
+
+@pytest.fixture
+def shown(notebook):
+    return notebook(lambda: dj.run_study(GRID, SPEEDS, config=CHEAP, progress=True))
+
+
+def _counts(text: str, desc: str, total: int) -> list[int]:
+    frames = text.replace("\n", "\r").split("\r")
+    return [int(f.split(f"/{total}")[0].split()[-1]) for f in frames if f.startswith(f"{desc}:") and f"/{total}" in f]
+
+
+def test_a_notebook_shows_compile_then_the_speeds(shown):
     _, text = shown
     frames = text.replace("\n", "\r").split("\r")
     compile_done = [i for i, f in enumerate(frames) if f.startswith("compile: done in")]
-    speeds = [f for f in frames if f.startswith("dynamics:")]
-    assert compile_done and speeds, text
-    assert min(i for i, f in enumerate(frames) if f.startswith("dynamics:")) > compile_done[0]  # its own phase first
-    assert "6/6" in speeds[-1] and "100%" in speeds[-1]  # 3 speeds x (up, down)
+    speeds = [i for i, f in enumerate(frames) if f.startswith("dynamics:")]
+    assert len(compile_done) == 1 and speeds, text  # one line for the compiles, its own phase first
+    assert min(speeds) > compile_done[0]
+    assert "6/6" in frames[speeds[-1]] and "100%" in frames[speeds[-1]]  # 3 speeds x (up, down)
+    counts = _counts(text, "dynamics", 6)
+    assert len(set(counts)) > 2 and counts == sorted(counts), counts  # it moves: segment by segment
     assert "IProgress" not in text
 
 
-def test_chunks_side_by_side_count_every_speed_of_each_chunk_once(shown):
+def test_chunks_side_by_side_count_every_speed_of_each_chunk_once(shown, notebook):
     """Two one-member chunks run side by side (one round on two threads): the bar
     counts both chunks' speeds, 12 of 12, never beyond, and the result is that of
     the one-chunk study."""
-    stream = NotebookStream()
-    real, sys.stderr = sys.stderr, stream
-    try:
-        result = dj.run_study(GRID, SPEEDS, config=CHEAP, progress=True, chunk_size=1, threads=2)
-    finally:
-        sys.stderr = real
-    frames = stream.getvalue().replace("\n", "\r").split("\r")
-    counts = [int(f.split("/12")[0].split()[-1]) for f in frames if f.startswith("dynamics:") and "/12" in f]
-    assert counts and counts[-1] == 12 and "100%" in [f for f in frames if f.startswith("dynamics:")][-1]
-    assert counts == sorted(counts) and max(counts) == 12
+    result, text = notebook(lambda: dj.run_study(GRID, SPEEDS, config=CHEAP, progress=True, chunk_size=1, threads=2))
+    counts = _counts(text, "dynamics", 12)
+    assert counts and counts[-1] == 12 and counts == sorted(counts) and max(counts) == 12
     xr.testing.assert_equal(result, shown[0])
+
+
+def test_off_a_terminal_a_start_line_then_lines(monkeypatch, tmp_path, compiled_programs):
+    """A log file or batch job: the start line states the estimate, then lines come
+    (here every report: the interval is 0) with the speed steps done and the ETA, and
+    one at the end; with the compilation cache on."""
+    monkeypatch.delenv("DUALROTOR_NO_CACHE", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(study_progress, "LINE_INTERVAL_S", 0.0)
+    result, text = _captured(lambda: dj.sweep(dj.default_params(), SPEEDS, config=CHEAP, thermal=False, progress=True),
+                             monkeypatch, notebook=False)
+    lines = text.splitlines()
+    assert "\r" not in text and re.match(r"sweep: 1 chunk\(s\) of 1 members x 6 speed steps, estimated \d+", lines[0])
+    assert any(line.startswith("compile: done in") for line in lines)
+    done = [int(m.group(1)) for m in map(re.compile(r"sweep: (\d+)/6 speed steps \(.*ETA").match, lines) if m]
+    assert len(set(done)) > 2 and done == sorted(done) and done[-1] == 6, text  # the segments' steps
+    assert re.match(r"sweep: 6/6 speed steps, done in \d+ s", lines[-1])
+    xr.testing.assert_equal(result, dj.sweep(dj.default_params(), SPEEDS, config=CHEAP, thermal=False))
 
 
 def test_progress_changes_no_number(shown):
@@ -75,22 +106,23 @@ def test_progress_changes_no_number(shown):
     xr.testing.assert_equal(with_bars, dj.run_study(GRID, SPEEDS, config=CHEAP))
 
 
-def test_off_by_default_and_absent_from_the_program_then():
-    """Without a reporter the traced program holds no callback: the program that
-    always ran, at no cost."""
-    batch, _ = as_batch(dj.default_params())
-    sched = make_schedule(batch, np.asarray(SPEEDS), CHEAP)
-    args = (np.asarray(sched["speeds"]),) + tuple(  # the one member's own windows
-        np.asarray(sched[k], np.float64)[:, 0] for k in ("n_settle", "dt_settle", "n_record", "dt_record"))
-    params = jax.tree.map(lambda x: x[0], batch)
-
-    def jaxpr(reports):
-        with jax.enable_x64(True), engine_progress.tracing_reports(reports):
-            return str(jax.make_jaxpr(lambda p, s: member_sweep(p, s, 24, 1e-3))(params, args))
-
-    # the scan body over speeds gains the debug callback only when asked
-    assert "debug_callback" not in jaxpr(False) and "debug_callback" in jaxpr(True)
-    assert not engine_progress.reports_wanted()
+def test_segments_are_bitwise_one_scan():
+    """The speed scan in segments of any length (the last one padded) gives bitwise
+    the outputs of one ``lax.scan`` over all speeds there and back
+    (:func:`member_sweep`, vmapped, with the engine's compiler options)."""
+    batch, _ = as_batch([dj.default_params(), dj.default_params(e1="4 um", Nb=20)])
+    speeds = np.asarray(SPEEDS)
+    sched = make_schedule(batch, speeds, CHEAP)
+    args = (sched["speeds"],) + tuple(np.asarray(sched[k], np.float64) for k in WINDOWS)
+    orders = tracked_orders(CHEAP.orders)
+    with jax.enable_x64(True):
+        one = jax.jit(jax.vmap(lambda p, s: member_sweep(p, s, 24, CHEAP.amplitude_bound, orders),
+                               in_axes=(0, (None, 1, 1, 1, 1))), compiler_options=compiler_options())
+        ref = dict(zip(speed_outputs(orders), jax.device_get(one(batch, args))))
+        for length in (4, 6):  # 6 speed steps: two blocks, the last padded; one block
+            out = integrate_batch(batch, sched, CHEAP, n_max=24, speeds_per_segment=length)
+            for k, v in ref.items():
+                assert np.array_equal(out[k], v, equal_nan=v.dtype.kind == "f"), (length, k)
 
 
 def test_logging_says_what_ran_and_where_the_file_went(tmp_path, caplog, capsys):

@@ -47,15 +47,12 @@ def test_determinism_bitwise():
     assert {k: v for k, v in a.attrs.items() if k not in stamps} == {k: v for k, v in b.attrs.items() if k not in stamps}
 
 
-def test_grid_too_large_for_memory_is_refused_with_estimate():
-    from dualrotor_jax._engine import batched as _sweep
-
-    before = _sweep.TRACE_COUNT
+def test_grid_too_large_for_memory_is_refused_with_estimate(compiled_programs):
     grid = {"e1": list(np.linspace(1e-6, 9e-6, 400)), "e2": list(np.linspace(1e-6, 9e-6, 400)),
             "nu": list(np.linspace(2e-6, 9e-6, 300))}
     with pytest.raises(ValueError, match=r"about [0-9.]+ GB"):
         dj.run_study(grid, np.arange(400.0, 1401.0, 10.0))
-    assert _sweep.TRACE_COUNT == before
+    assert not len(compiled_programs)
 
 
 STUDY = """

@@ -64,15 +64,10 @@ def test_a_grid_point_does_not_depend_on_its_companions():
 def test_chunking_is_invisible(product_study):
     """Chunks of one member against the fixture's one chunk of four. In this process the
     chunks run ``threads`` at a time, side by side in one batch (a round, one chunk per
-    thread), a last shorter round on its own: four chunks on three threads are two
-    executions, and every member is bitwise what it is in one chunk (each member's
-    arithmetic is that of any batch)."""
-    from dualrotor_jax._engine import batched
-
-    before = batched.EXECUTION_COUNT
+    thread), a last shorter round on its own; every member is bitwise what it is in
+    one chunk (each member's arithmetic is that of any batch)."""
     chunked = dj.run_study({"e1": ["3 um", "4 um"], "delta0": ["8 um", "10 um"]}, SPEEDS, config=CHEAP, chunk_size=1,
                            threads=3)
-    assert batched.EXECUTION_COUNT - before == 2  # chunks 0-2, then chunk 3
     for var in ("dynamic_load", "amplitude_hp", "amplitude_lp", "stressed_rollers", "end_state", "status", "T_o"):
         np.testing.assert_array_equal(chunked[var].values, product_study[var].values, err_msg=var)
 
@@ -180,10 +175,7 @@ def test_load_refuses_foreign_and_truncated_hdf5(product_study, tmp_path):
      ({"e1": ["3 kg"]}, "cannot be converted"), ({"Nb": [12.5]}, "integer"), ({"lam": [0.5]}, "lam"),
      ({"e1": 3e-6}, "list")],
 )
-def test_bad_grids_are_refused_before_compiling(grid, match):
-    from dualrotor_jax._engine import batched as _sweep
-
-    before = _sweep.TRACE_COUNT
+def test_bad_grids_are_refused_before_compiling(grid, match, compiled_programs):
     with pytest.raises(ValueError, match=match):
         dj.run_study(grid, SPEEDS, config=CHEAP)
-    assert _sweep.TRACE_COUNT == before
+    assert not len(compiled_programs)

@@ -108,14 +108,13 @@ def test_threads_change_no_result(members, one_thread, threads):
         np.testing.assert_array_equal(one_thread[var][:3], small[var])
 
 
-def test_one_compilation_per_study_shape(members):
+def test_one_compilation_per_study_shape(members, compiled_programs):
     """Changing parameter values and speeds of a study of the same shape reuses the
-    compiled program."""
-    before = _sweep.TRACE_COUNT
+    compiled programs (the start state and the speed scan's segment)."""
     other = [m.replace(e2=3e-6, Kb=1.2e8) for m in members]
     dj.sweep(other, LOW_SPEEDS + 5.0, config=CHEAP, thermal=False)
     dj.sweep(members, LOW_SPEEDS + 10.0, config=dj.SweepConfig(settle_time=0.05, record_revolutions=5), thermal=False)
-    assert _sweep.TRACE_COUNT - before <= 1
+    assert compiled_programs.stats["compiled"] == 2
 
 
 def test_dataset_labels_and_provenance(batch_result):
@@ -157,11 +156,10 @@ def test_steps_follow_the_step_rule(batch_result):
     [([], "non-empty"), ([400.0, 300.0], "strictly increasing"), ([400.0, 400.0], "strictly increasing"),
      ([-10.0, 400.0], "> 0"), ([400.0, np.nan], "finite"), ([[400.0, 500.0]], "1-D")],
 )
-def test_bad_speeds_are_refused_before_compiling(speeds, match):
-    before = _sweep.TRACE_COUNT
+def test_bad_speeds_are_refused_before_compiling(speeds, match, compiled_programs):
     with pytest.raises(ValueError, match=match):
         dj.sweep(dj.default_params(), speeds)
-    assert _sweep.TRACE_COUNT == before
+    assert not len(compiled_programs)
 
 
 def test_bad_config_is_refused():

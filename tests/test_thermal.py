@@ -260,10 +260,7 @@ def test_validity_flags_fire_outside_their_ranges():
 
 
 # -- the public entry point --------------------------------------------------------------
-def test_thermal_response_dataset_contract():
-    import dualrotor_jax._engine.batched as engine
-
-    integrations = engine.EXECUTION_COUNT
+def test_thermal_response_dataset_contract(compiled_programs):
     ds = fake_sweep(DEFAULTS, SPEEDS, LOADS, 6.0)
     before = ds.copy(deep=True)
     out = thermal_response(ds)
@@ -284,7 +281,7 @@ def test_thermal_response_dataset_contract():
         thermal_response(ds, lam=1.1)
     with pytest.raises(ValueError, match="unknown parameter"):
         thermal_response(ds, viscosity=1.0)
-    assert engine.EXECUTION_COUNT == integrations, "thermal_response must not integrate dynamics"
+    assert not len(compiled_programs), "thermal_response must not integrate dynamics"
 
 
 def test_thermal_response_batched_members():

@@ -19,8 +19,8 @@ to report it (exit status 70). See :mod:`~dualrotor_jax._cli.errors`.
 
 Every command keeps compiled programs in the per-user compilation cache
 (:mod:`~dualrotor_jax._engine.cache`), so that a second run of the same study shape
-starts warm; ``--no-cache`` or ``DUALROTOR_NO_CACHE=1`` turns it off. (Dask workers
-compile in their own processes, without it.)
+starts warm; ``--no-cache`` or ``DUALROTOR_NO_CACHE=1`` turns it off (for Dask
+workers started by the command too).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Integrating a batch: the compiled run-up / run-down of many members at once.
 
-A batch is integrated by :func:`~dualrotor_jax._engine.speed_scan.member_sweep`
-vmapped over its members under one ``jit``, compiled once per shape (members per
+A batch is integrated by the speed scan (:func:`~dualrotor_jax._engine.speed_scan.run_branch`
+over the speeds there and back, in segments: :mod:`.segments`) vmapped over its
+members under one ``jit``, compiled once per shape (members per
 shard, number of speeds, roller padding) and split into shards over threads, by
 default one per core the process may run on. A member's arithmetic is the same in
 a vmap of any size, a vmap of one included (the roller pitch is computed behind a
@@ -31,26 +32,25 @@ import numpy as np
 from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
-from . import progress, traces
+from . import progress as progress_
+from . import traces
 from . import programs as _programs
 from .programs import ProgramRegistry, compiler_options
-from .speed_scan import member_sweep, speed_outputs, start_state
+from .segments import blocks, run_segments, segment_length
+from .speed_scan import run_branch, speed_outputs, start_state
 from .schedule import WINDOWS
 from .orders import tracked_orders
 
 __all__ = ["integrate_batch", "default_threads", "available_cores"]
 
-def _integrate_program(params: Params, schedule, carry, n_max: int, amplitude_bound: float,
-                       reports: bool = False, orders: tuple = ()):
-    # ``reports`` is static: a program with progress callbacks is traced and cached
-    # apart from the one without (which stays exactly the program it always was).
-    # ``carry``: the run-up's start, members first (from :func:`_start_program`).
-    with progress.tracing_reports(reports):
-        axes = (None,) + (1,) * (len(schedule) - 1)  # speeds shared; windows per member
-        # one member's sweep traced once by jit, then batched as a jaxpr: diffrax's
-        # and equinox's Python runs once with plain tracers, not under vmap's
-        return jax.vmap(jax.jit(lambda p, s, c: member_sweep(p, s, n_max, amplitude_bound, orders, carry=c)),
-                        in_axes=(0, axes, 0))(params, schedule, carry)
+def _segment_program(params: Params, block, carry, n_max: int, amplitude_bound: float, orders: tuple = ()):
+    """One segment of the speed scan of every member: ``(carry, outputs)`` after the
+    speed steps of ``block`` (:mod:`.segments`), from ``carry`` (members first)."""
+    axes = (None,) + (1,) * (len(block) - 1)  # speeds shared; windows per member
+    # one member's scan traced once by jit, then batched as a jaxpr: diffrax's and
+    # equinox's Python runs once with plain tracers, not under vmap's
+    return jax.vmap(jax.jit(lambda p, s, c: run_branch(p, s, n_max, amplitude_bound, c, orders)),
+                    in_axes=(0, axes, 0))(params, block, carry)
 
 
 def _start_program(params: Params, n_max: int):
@@ -97,31 +97,31 @@ def default_threads() -> int:
     return n
 
 
-def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, orders: tuple = (),
-                       batch_invariant: bool = True, programs: ProgramRegistry | None = None):
-    """``(start, sweep)``: the compiled start-state and batched-sweep programs for a
-    shard's shape, from ``programs`` (compiled once per shape and backend, shared by
-    the threads); the sweep with per-speed progress callbacks where a reporter is
-    installed (:mod:`.progress`), a program of its own."""
+def _compiled_programs(shard: Params, block, n_max: int, amplitude_bound: float, orders: tuple = (),
+                       batch_invariant: bool = True, programs: ProgramRegistry | None = None,
+                       reporter: progress_.Reporter | None = None):
+    """``(start, segment)``: the compiled start-state and speed-scan segment programs
+    for a shard's shape and a segment's length (``block``: one block of the
+    there-and-back schedule), from ``programs`` (default
+    :data:`~dualrotor_jax._engine.programs.PROGRAMS`; compiled once per shape and
+    backend, shared by the threads)."""
     programs = _programs.PROGRAMS if programs is None else programs
-    reports = progress.reports_wanted()
     options = compiler_options(batch_invariant)
     leaves, treedef = jax.tree.flatten(shard)
     leaves = traces.spec(leaves)
     # over the parameters' leaves (an exported program's inputs are plain lists),
     # called with the shard's; the carry's shapes from the start's outputs
     start = programs.compile("start", lambda xs: _start_program(jax.tree.unflatten(treedef, xs), n_max), (leaves,),
-                             static=(str(treedef), n_max), options=options, announce=progress.compiling())
+                             static=(str(treedef), n_max), options=options,
+                             announce=progress_.compiling(reporter, "the start-state program"))
 
-    def program(xs, sched, carry):
-        return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound,
-                                  reports, orders)
+    def program(xs, block, carry):
+        return _segment_program(jax.tree.unflatten(treedef, xs), block, carry, n_max, amplitude_bound, orders)
 
-    # progress callbacks (``reports``) cannot be cached: compiled afresh each process
-    sweep = programs.compile("sweep", program, (leaves, traces.spec(tuple(sched)), traces.spec(start.out_info)),
-                             static=(str(treedef), n_max, amplitude_bound, "vmap", orders, reports), options=options,
-                             cached=not reports, announce=progress.compiling())
-    return _on_leaves(start), _on_leaves(sweep)
+    segment = programs.compile("sweep", program, (leaves, traces.spec(tuple(block)), traces.spec(start.out_info)),
+                               static=(str(treedef), n_max, amplitude_bound, orders), options=options,
+                               announce=progress_.compiling(reporter))
+    return _on_leaves(start), _on_leaves(segment)
 
 
 class _on_leaves:  # noqa: N801 - used as a function
@@ -168,6 +168,9 @@ def integrate_batch(
     orders: tuple | None = None,
     batch_invariant: bool = True,
     chunks: int = 1,
+    progress: progress_.Reporter | None = None,
+    programs: ProgramRegistry | None = None,
+    speeds_per_segment: int | None = None,
 ) -> dict:
     """The compiled batched sweep: NumPy outputs of shape ``(members, 2, speeds)``.
 
@@ -193,9 +196,15 @@ def integrate_batch(
     for the benchmark) compiles the program without order tracking, whose outputs
     then lack the order variables.
 
-    ``chunks`` (default 1): how many of a study's chunks the batch holds side by side
-    (:class:`~dualrotor_jax._study.executor.LocalExecutor`); progress reports then
-    count each finished speed that many times.
+    ``progress``: a :class:`~dualrotor_jax._engine.progress.Reporter` told of the
+    compiles and, after each segment of the speed scan (:mod:`.segments`), of the
+    speed steps done; ``chunks`` (default 1): how many of a study's chunks the batch
+    holds side by side (:class:`~dualrotor_jax._study.executor.LocalExecutor`), each
+    speed step then counting that many times. ``programs``: the
+    :class:`~dualrotor_jax._engine.programs.ProgramRegistry` to compile through
+    (default :data:`~dualrotor_jax._engine.programs.PROGRAMS`).
+    ``speeds_per_segment`` (a private seam for the tests): speed steps per segment
+    (default :func:`~.segments.segment_length`); results do not depend on it.
     """
     n_max = int(np.max(batch.bearing.Nb)) if n_max is None else int(n_max)
     threads = default_threads() if threads is None else int(threads)
@@ -205,37 +214,47 @@ def integrate_batch(
     sched = (np.asarray(schedule["speeds"], np.float64),) + tuple(
         np.asarray(schedule[k], np.float64) for k in WINDOWS  # (speeds, members)
     )
+    n_speeds = sched[0].size
     n = max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD))
     shards = _shards(batch, sched, shard_size(size, n))
     orders = tracked_orders(config.orders) if orders is None else tuple(orders)
-    start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), orders,
-                                      batch_invariant)
-    # callbacks per speed: one per member of a shard (padding copies too)
-    per_shard = len(jax.tree.leaves(shards[0][0])[0])
-    with progress.chunk_weight(per_shard * len(shards), chunks):
-        outs = _execute(start, sweep, shards, threads)
-    return {
-        name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
-        for k, name in enumerate(speed_outputs(orders))
-    }
+    # run-up then run-down as one scan over the speeds there and back, carrying the
+    # state through the top speed, in segments of one length
+    length = segment_length(2 * n_speeds) if speeds_per_segment is None else int(speeds_per_segment)
+    shards = [(shard, blocks(tuple(np.concatenate([a, a[::-1]]) for a in windows), length)) for shard, windows in shards]
+    start, segment = _compiled_programs(shards[0][0], shards[0][1][0], n_max, float(config.amplitude_bound), orders,
+                                        batch_invariant, programs, progress)
+    weight = max(1, int(chunks)) / len(shards)  # a chunk's speed step, per shard
+    report = None if progress is None else (lambda steps: progress.speeds_done(steps * weight))
+    outs = _execute(start, segment, shards, threads, 2 * n_speeds, report)
+    out = {name: np.concatenate([o[k] for o in outs])[:size] for k, name in enumerate(speed_outputs(orders))}
+    # (members, speeds there and back, ...) -> (members, direction, speed, ...), both
+    # directions in increasing speed order
+    return {k: np.stack([v[:, :n_speeds], v[:, n_speeds:][:, ::-1]], axis=1) for k, v in out.items()}
 
 
-def _execute(start, sweep, shards, threads: int) -> list:
-    """Run the compiled sweep on every ``(shard, windows)``: the start states first, one
-    at a time (:data:`_START_LOCK`), then the sweeps one after another, or concurrently
-    from ``threads`` threads."""
+def _execute(start, segment, shards, threads: int, total: int, report) -> list:
+    """Run the compiled speed scan on every ``(shard, blocks)``: the start states first,
+    one at a time (:data:`_START_LOCK`), then each shard's segments in turn
+    (:func:`~.segments.run_segments`), the shards one after another or concurrently
+    from ``threads`` threads; ``report(steps)`` after each segment."""
     carries = []
     with _START_LOCK:
         for shard, _ in shards:
             carries.append(jax.block_until_ready(start(shard)))
+
+    def run(shard_blocks, carry):
+        shard, schedule_blocks = shard_blocks
+        return run_segments(lambda block, c: segment(shard, block, c), carry, schedule_blocks, axis=1, total=total,
+                            on_segment=report)
+
     if len(shards) == 1 or threads == 1:
-        return [jax.block_until_ready(sweep(shard, sched, carry)) for (shard, sched), carry in zip(shards, carries)]
-    else:  # the executions run concurrently: XLA releases the GIL
-        x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
+        return [run(sb, carry) for sb, carry in zip(shards, carries)]
+    x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
 
-        def run(shard_sched, carry):
-            with jax.enable_x64(x64):
-                return jax.block_until_ready(sweep(*shard_sched, carry))
+    def run_x64(shard_blocks, carry):  # the executions run concurrently: XLA releases the GIL
+        with jax.enable_x64(x64):
+            return run(shard_blocks, carry)
 
-        with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
-            return list(pool.map(run, shards, carries))
+    with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
+        return list(pool.map(run_x64, shards, carries))

@@ -67,24 +67,22 @@ class ProgramRegistry:
     def __len__(self) -> int:
         return len(self._programs)
 
-    def compile(self, name: str, fn, args: tuple, *, static=(), options=None, cached: bool = True, announce=None):
+    def compile(self, name: str, fn, args: tuple, *, static=(), options=None, announce=None):
         """``fn(*args)`` compiled (a ``jax.stages.Compiled``), or the one compiled before
         for the same ``name``, ``static``, input shapes and ``options``.
 
         ``fn`` takes its static configuration by closure and ``static`` names it;
         ``args`` are arrays or ``jax.ShapeDtypeStruct`` in tuples and lists (an
         exported program's signature). The compile runs inside
-        :func:`~dualrotor_jax._engine.cache.package_cache` (``cached``; programs with
-        host callbacks cannot be cached: pass False). ``announce``: a context manager
-        entered around the compile, where one is needed (progress, the log).
+        :func:`~dualrotor_jax._engine.cache.package_cache`. ``announce``: a context
+        manager entered around the compile, where one is needed (progress, the log).
         """
         key = (name, repr(static), traces.signature(args), repr(sorted((options or {}).items())),
                jax.default_backend(), bool(jax.config.jax_enable_x64))
         with self._lock:
             program = self._programs.get(key)
             if program is None:
-                with announce or contextlib.nullcontext(), (
-                        cache.package_cache() if cached else contextlib.nullcontext()) as folder:
+                with announce or contextlib.nullcontext(), cache.package_cache() as folder:
                     program, how = traces.compile_program(
                         name, fn, args, static=static, options=options,
                         folder=None if folder is None else folder / traces.TRACES_FOLDER)

@@ -33,7 +33,6 @@ from .._params.groups import Params
 from .._physics.rotor import N_STATE, gravity_equilibrium, rotor_rhs, rotor_vector_field, speed_case, unbalance_sincos
 from .orders import N_PER_ORDER, ORDER_OUTPUTS, order_results, order_tally
 from .rk4 import RK4, Forced, TallyRK4
-from .progress import speed_done
 from .status import Status
 from .steps import UnitSteps
 
@@ -309,7 +308,7 @@ def _speed_step(params: Params, n_max: int, amplitude_bound: float, orders=()):
         status = status | new
         steps = jnp.broadcast_to(steps_s + steps_r, status.shape)
         end = jnp.concatenate([y, phase])  # what continuing the branch from here needs
-        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, speed_done(steps), end)
+        out = (amp_lp, amp_hp, dynamic_load, mFx, mFy, n_b, variation, status, steps, end)
         if orders:
             means = tuple(integrals[i] / (2 * T_half) for i in _SIGNALS)
             out = out + order_results(integrals[_N_INTEGRALS:], means, 2 * T_half)

@@ -29,13 +29,16 @@ from .._engine.schedule import WINDOWS
 __all__ = ["resolve_executor", "LocalExecutor", "DaskExecutor", "integrate_chunk", "merge_chunks"]
 
 
-def integrate_chunk(batch, schedule: dict, config, n_max: int, threads: int | None = None, chunks: int = 1) -> dict:
+def integrate_chunk(batch, schedule: dict, config, n_max: int, threads: int | None = None, chunks: int = 1,
+                    progress=None) -> dict:
     """One chunk's dynamics (runs in a worker process too): float64 NumPy outputs.
     ``threads``: see :func:`~dualrotor_jax._engine.batched.integrate_batch` (a Dask worker runs
     one thread per task: Dask's worker threads already run chunks side by side);
-    ``chunks``: how many chunks ``batch`` holds side by side (:func:`merge_chunks`)."""
+    ``chunks``: how many chunks ``batch`` holds side by side (:func:`merge_chunks`);
+    ``progress``: the :class:`~dualrotor_jax._engine.progress.Reporter` of the run."""
     with jax.enable_x64(True):
-        return integrate_batch(batch, schedule, config, n_max=n_max, threads=threads, chunks=chunks)
+        return integrate_batch(batch, schedule, config, n_max=n_max, threads=threads, chunks=chunks,
+                               progress=progress)
 
 
 def merge_chunks(tasks: list[tuple]) -> tuple:
@@ -62,7 +65,7 @@ class LocalExecutor:
     def __init__(self, threads: int | None = None):
         self.threads = threads
 
-    def run(self, tasks: dict[int, tuple], on_done: Callable[[int, dict], None]) -> None:
+    def run(self, tasks: dict[int, tuple], on_done: Callable[[int, dict], None], progress=None) -> None:
         threads = default_threads() if self.threads is None else int(self.threads)
         if threads < 1:
             raise ValueError(f"threads: expected an integer >= 1, got {self.threads!r}.")
@@ -70,7 +73,7 @@ class LocalExecutor:
         for first in range(0, len(items), threads):
             round_ = items[first : first + threads]
             merged = round_[0][1] if len(round_) == 1 else merge_chunks([task for _, task in round_])
-            out = integrate_chunk(*merged, threads=threads, chunks=len(round_))
+            out = integrate_chunk(*merged, threads=threads, chunks=len(round_), progress=progress)
             offset = 0
             for index, (batch, *_) in round_:
                 size = batch.batch_shape[0]
@@ -116,7 +119,8 @@ class DaskExecutor:
                 diff = ", ".join(f"{k} {versions.get(k)} (here {v})" for k, v in mine.items() if versions.get(k) != v)
                 raise ValueError(f"Dask worker {worker} runs a different environment: {diff}; install the same versions on every worker.")
 
-    def run(self, tasks: dict[int, tuple], on_done: Callable[[int, dict], None]) -> None:
+    def run(self, tasks: dict[int, tuple], on_done: Callable[[int, dict], None], progress=None) -> None:
+        """``progress`` is not told of speeds: the chunks' ends advance it (``on_done``)."""
         from distributed import as_completed
 
         if not tasks:

@@ -24,6 +24,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 import xarray as xr
 
+from .._engine.batched import default_threads
 from .._engine.config import SweepConfig
 from .._engine.schedule import check_physics, make_schedule, take_schedule
 from .._engine.x64 import float64
@@ -35,15 +36,15 @@ from .assemble import study_attrs, view_dataset
 from .definition import StudyDefinition, define_study
 from .executor import resolve_executor
 from .output import StudyOutput
-from .progress import StudyProgress
+from .progress import StudyProgress, integration_estimate
 from .plan import StudyPlan, chunk_lengths, plan_study
 
 __all__ = ["run_study", "integrate_members", "n_chunks"]
 
 
-def _progress(total: int, enabled: bool | None, desc: str, *, speed_steps: int, members: int):
-    """Bars (compile, then speeds of every chunk) where ``enabled``; log lines always."""
-    return StudyProgress(total, speed_steps, enabled=bool(enabled), desc=desc, members=members)
+def _progress(total: int, enabled: bool | None, desc: str, *, speed_steps: int, members: int, estimate_s=None):
+    """Progress (compile, then speeds of every chunk) where ``enabled``; log lines always."""
+    return StudyProgress(total, speed_steps, enabled=bool(enabled), desc=desc, members=members, estimate_s=estimate_s)
 
 
 def n_chunks(n_members: int, chunk_size: int) -> int:
@@ -97,7 +98,9 @@ def integrate_members(
     lengths = chunk_lengths(n, chunk_size)
     executor = resolve_executor(executor)
 
-    with _progress(len(lengths), progress, "dynamics", speed_steps=2 * len(speeds), members=n) as bar:
+    estimate = integration_estimate(schedule, default_threads()) if progress else None
+    with _progress(len(lengths), progress, "dynamics", speed_steps=2 * len(speeds), members=n,
+                   estimate_s=estimate) as bar:
         bar.update(len(outs))
 
         def done(index, out):
@@ -107,7 +110,7 @@ def integrate_members(
                 checkpoint.write(index, kept)
             bar.update(1)
 
-        executor.run(tasks, done)
+        executor.run(tasks, done, progress=bar)
     out = {k: np.concatenate([outs[i][k] for i in sorted(outs)]) for k in outs[0]}
     return sweep_dataset(out, schedule, members, config, batched=True)
 

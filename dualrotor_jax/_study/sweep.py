@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import xarray as xr
 
-from .._engine.batched import integrate_batch
+from .._engine.batched import default_threads, integrate_batch
 from .._engine.config import SweepConfig
 from .._engine.schedule import check_physics, check_speeds, make_schedule
 from .._engine.x64 import float64
 from .._params.batch import as_batch, take_members
 from .._results.dataset import sweep_dataset
 from .._thermal.response import thermal_dataset
-from .progress import StudyProgress
+from .progress import StudyProgress, integration_estimate
 
 __all__ = ["sweep"]
 
@@ -42,11 +42,13 @@ def sweep(
         Also evaluate the friction heat and the bearing temperatures (Eqs. 4-15).
     threads : int, optional
         CPU threads a batch of 2 or more members is split over (default:
-        ``$DUALROTOR_THREADS``, else every core the process may use; 2 on a 2-core CPU
-        measured 1.6-1.9x one from 10 members on). Results do not depend on it.
+        ``$DUALROTOR_THREADS``, else every core the process may use). Results do not
+        depend on it.
     progress : bool
-        Progress bars on stderr: the compile, then every speed of the run-up and
-        run-down with an ETA from the integration alone (default off).
+        Progress on stderr (:mod:`dualrotor_jax._study.progress`): the compile, then
+        the speeds of the run-up and run-down with an ETA from the integration alone;
+        a bar on a terminal and in Jupyter, else lines at least every 30 s
+        (default off).
     batch_invariant : bool
         Every member steps by its own rule and its arithmetic does not depend on the
         batch it is in, so a point's result is bitwise that of the same point in any
@@ -74,8 +76,12 @@ def sweep(
     batch, batched = as_batch(params)
     check_physics(batch)
     schedule = make_schedule(batch, speeds, config)
-    with StudyProgress(1, 2 * speeds.size, enabled=progress, desc="sweep", members=batch.batch_shape[0]) as bar:
-        out = integrate_batch(batch, schedule, config, threads=threads, batch_invariant=bool(batch_invariant))
+    threads = default_threads() if threads is None else threads
+    estimate = integration_estimate(schedule, threads) if progress else None
+    with StudyProgress(1, 2 * speeds.size, enabled=progress, desc="sweep", members=batch.batch_shape[0],
+                       estimate_s=estimate) as bar:
+        out = integrate_batch(batch, schedule, config, threads=threads, batch_invariant=bool(batch_invariant),
+                              progress=bar)
         bar.update(1)
     ds = sweep_dataset(out, schedule, batch, config, batched=batched)
     ds.attrs["batch_invariant"] = "true" if batch_invariant else "false"
