@@ -30,7 +30,12 @@ import diffrax
 import jax
 import numpy as np
 
+from ..._engine import programs as _programs
+from ..._engine import traces
 from ..._engine.config import SweepConfig
+from ..._engine.programs import ProgramRegistry, compiler_options
+from ..._engine.progress import Reporter, compiling
+from ..._engine.segments import blocks, run_segments, segment_length
 from ..._engine.speed_scan import run_branch, settle_window, solve_window, start_state, state_field
 from ..._engine.status import Status
 from ..._params.groups import Params
@@ -140,40 +145,58 @@ def plan_recorded_window(speed: float, lam: float, speed_schedule, config: Sweep
     )
 
 
-def _continuation_path(params: Params, path_schedule, n_max: int, amplitude_bound: float):
-    """The continuation over the visiting order ``path_schedule`` (one speed per
-    element): ``(start_carry, carries)``, the carry before the first speed and after
-    each speed, so that the continuation can be resumed at any operating point."""
+def _path_segment(params: Params, block, carry, n_max: int, amplitude_bound: float):
+    """The continuation over the speeds of ``block`` (one speed per element, in the
+    visiting order): ``(carry, carries)``, the carry after each speed, so that the
+    continuation can be resumed at any operating point."""
 
     def body(carry, sched):
         one = tuple(s[None] for s in sched)
         carry, _ = run_branch(params, one, n_max, amplitude_bound, carry)
         return carry, carry
 
-    carry0 = start_state(params, n_max)
-    _, carries = jax.lax.scan(body, carry0, path_schedule)
-    return carry0, carries
+    return jax.lax.scan(body, carry, block)
 
 
-_continuation_path_jit = jax.jit(_continuation_path, static_argnames=("n_max", "amplitude_bound"))
+def _program(name: str, fn, params: Params, args: tuple, static, programs, reporter=None, options=True):
+    """``fn(params, *args)`` compiled through the package's registry (its cache and
+    saved traces; its compiler options unless ``options`` is None: XLA's defaults),
+    called as ``run(params, *args)``."""
+    leaves, treedef = jax.tree.flatten(params)
+    compiled = (_programs.PROGRAMS if programs is None else programs).compile(
+        name, lambda xs, *rest: fn(jax.tree.unflatten(treedef, xs), *rest), (traces.spec(leaves), *traces.spec(args)),
+        static=(str(treedef), *static), options=None if options is None else compiler_options(), announce=compiling(reporter, f"the {name} program"))
+    return lambda p, *rest: compiled(jax.tree.leaves(p), *rest)
 
 
-def branch_carries(params: Params, schedule, i: int, branch: str, amplitude_bound: float) -> dict:
+def branch_carries(params: Params, schedule, i: int, branch: str, amplitude_bound: float, *,
+                   progress: Reporter | None = None, programs: ProgramRegistry | None = None) -> dict:
     """The continuation carries ``(state, phases, status)`` with which each branch
     arrives at the operating point, speed ``i`` of ``schedule``: ``{"up": ...}``,
     ``{"down": ...}`` or both. The run-up visits the speeds up to ``i``; the run-down
     the whole run-up, then the speeds from the top down to ``i``. The operating
-    point's last visit is left out: the recorded window takes its place."""
+    point's last visit is left out: the recorded window takes its place. The path
+    runs in segments (:mod:`~dualrotor_jax._engine.segments`); ``progress`` hears of
+    each segment's speed steps."""
     n = schedule[0].size
     if branch == "up":
         order, visits = np.arange(i + 1), {"up": i}
     else:
         order = np.concatenate([np.arange(n), np.arange(n - 1, i - 1, -1)])
         visits = {"up": i, "down": order.size - 1} if branch == "both" else {"down": order.size - 1}
-    path = tuple(np.asarray(s)[order[:-1]] for s in schedule)
-    carry0, carries = _continuation_path_jit(params, path, n_max=int(params.bearing.Nb),
-                                             amplitude_bound=float(amplitude_bound))
-    return {name: carry0 if j == 0 else tuple(c[j - 1] for c in carries) for name, j in visits.items()}
+    path = tuple(np.asarray(s, np.float64)[order[:-1]] for s in schedule)
+    n_max = int(params.bearing.Nb)
+    start = _program("point_start", lambda p: start_state(p, n_max), params, (), (n_max,), programs, progress)
+    carry0 = jax.block_until_ready(start(params))
+    total = order.size - 1
+    carries = ()
+    if total:
+        schedule_blocks = blocks(path, segment_length(total))
+        segment = _program("point_path", lambda p, block, c: _path_segment(p, block, c, n_max, float(amplitude_bound)),
+                           params, (schedule_blocks[0], carry0), (n_max, float(amplitude_bound)), programs, progress)
+        carries = run_segments(lambda block, c: segment(params, block, c), carry0, schedule_blocks, total=total,
+                               on_segment=None if progress is None else progress.speeds_done)
+    return {name: carry0 if j == 0 else tuple(np.asarray(c[j - 1]) for c in carries) for name, j in visits.items()}
 
 
 def _settle_and_record(params: Params, carry, omega1, n_settle, dt_settle, n_steps, dt, save_tau,
@@ -194,7 +217,6 @@ def _settle_and_record(params: Params, carry, omega1, n_settle, dt_settle, n_ste
     return ys, ys_hp, Fx, Fy, n_contact, failed
 
 
-_settle_and_record_jit = jax.jit(_settle_and_record, static_argnames=("n_max",))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -220,12 +242,16 @@ class Recording:
         return signals
 
 
-def record_window(params: Params, carry, window: RecordedWindow) -> Recording:
+def record_window(params: Params, carry, window: RecordedWindow, *, programs: ProgramRegistry | None = None) -> Recording:
     """Settle and record ``window`` from the continuation's ``carry``."""
-    ys, ys_hp, Fx, Fy, n_c, failed = _settle_and_record_jit(
-        params, carry, window.speed, window.n_settle, window.dt_settle, float(window.n_steps),
-        window.dt, window.save_tau, window.hp_tau, n_max=int(params.bearing.Nb),
-    )
+    n_max = int(params.bearing.Nb)
+    args = (tuple(carry), *(np.float64(x) for x in (window.speed, window.n_settle, window.dt_settle, window.n_steps,
+                                                   window.dt)), window.save_tau, window.hp_tau)
+    # XLA's default options: its bearing force over the saved states (one reduction
+    # over thousands of samples) is summed by YNNPACK, as the analysis defines it
+    run = _program("point_window", lambda p, *a: _settle_and_record(p, *a, n_max=n_max), params, args, (n_max,),
+                   programs, options=None)
+    ys, ys_hp, Fx, Fy, n_c, failed = run(params, *args)
     ys = np.asarray(ys)
     status = int(carry[2]) | (int(Status.SOLVER_FAILED) if bool(failed) else 0)
     if not np.all(np.isfinite(ys)):
