@@ -207,8 +207,7 @@ def batch_sweep(P, Nb, Y0, speeds, n_settle, dt_settle, n_record, dt_record, out
 @numba.njit(cache=True, fastmath=False)
 def batch_window(P, Nb, Y, n, dt, omega1):
     """One settle-type window (``n`` steps of ``dt`` at ``omega1``, phases 0) for every
-    member in turn, in place on ``Y`` (members, 16): the micro-benchmark unit of
-    ``experiments/rhs_variants.py``."""
+    member in turn, in place on ``Y`` (members, 16)."""
     work = np.zeros((9, 16))
     acc = np.zeros(N_INT)
     ph = np.zeros(3)

@@ -20,8 +20,8 @@ to report it (exit status 70). See :mod:`~dualrotor_jax._cli.errors`.
 
 Every command keeps compiled programs in the per-user compilation cache
 (:mod:`~dualrotor_jax._engine.cache`), so that a second run of the same study shape
-starts warm; ``--no-cache`` or ``DUALROTOR_NO_CACHE=1`` turns it off. (Dask workers
-compile in their own processes, without it.)
+starts warm; ``--no-cache`` or ``DUALROTOR_NO_CACHE=1`` turns it off (for Dask
+workers started by the command too).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from .._analysis.jump_report import column_help, format_jump_frame, jump_frame
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
 from .._engine.batched import default_threads
-from .._engine.cache import cache_opted_out, compilation_cache, default_cache_dir
+from .._engine.cache import cache_opted_out, compilation_cache, default_cache_dir, without_cache
 from .._engine.status import Status
 from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
@@ -407,7 +407,7 @@ def _cache_for(args):
     """Warm starts: the compiled programs kept in a per-user cache (``_engine/cache.py``)
     while the command runs, unless ``--no-cache`` or ``DUALROTOR_NO_CACHE=1``."""
     off = getattr(args, "no_cache", False) or cache_opted_out()
-    return contextlib.nullcontext() if off else compilation_cache()
+    return without_cache() if off else compilation_cache()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,12 +1,15 @@
 """Integrating a batch: the compiled run-up / run-down of many members at once.
 
-A batch is integrated by :func:`~dualrotor_jax._engine.continuation.member_sweep`
-vmapped over its members under one ``jit`` (:data:`LAYOUTS`), compiled once per shape
-(members per shard, number of speeds, roller padding) and split into shards over
-threads, by default one per core the process may run on.
+A batch is integrated by the speed scan (:func:`~dualrotor_jax._engine.speed_scan.run_branch`
+over the speeds there and back, in segments: :mod:`.segments`) vmapped over its
+members under one ``jit``, compiled once per shape (members per
+shard, number of speeds, roller padding) and split into shards over threads, by
+default one per core the process may run on. A member's arithmetic is the same in
+a vmap of any size, a vmap of one included (the roller pitch is computed behind a
+barrier, :func:`~dualrotor_jax._physics.bearing.roller_geometry`).
 
 Two programs per shape, so that threads cannot hang. The run-up's start (the gravity
-equilibrium, :func:`~dualrotor_jax._engine.continuation.start_state`) is a Newton
+equilibrium, :func:`~dualrotor_jax._engine.speed_scan.start_state`) is a Newton
 iteration whose batched linear solves are LAPACK custom calls; jaxlib runs a batch
 of them over XLA's intra-op thread pool and *blocks a pool thread* waiting for the
 pieces (``ParallelBatchMap``). Two such executions at once (two 512-member shards
@@ -24,50 +27,35 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from .._params.batch import pad_batch
 from .._params.groups import Params
 from .config import SweepConfig
-from . import progress, traces
-from .continuation import member_sweep, speed_outputs, start_state
+from . import progress as progress_
+from . import traces
+from . import programs as _programs
+from .programs import ProgramRegistry, compiler_options
+from .segments import blocks, run_segments, segment_length
+from .speed_scan import run_branch, speed_outputs, start_state
 from .schedule import WINDOWS
 from .orders import tracked_orders
 
-__all__ = ["integrate_batch", "default_threads", "available_cores", "LAYOUTS"]
+__all__ = ["integrate_batch", "default_threads", "available_cores"]
 
-#: Number of times the batched sweep has been traced (one per compiled study shape).
-TRACE_COUNT = 0
-
-#: Number of calls of :func:`integrate_batch` (tests check that thermal-only work
-#: integrates nothing).
-EXECUTION_COUNT = 0
-
-
-def _integrate_program(params: Params, schedule, carry, n_max: int, amplitude_bound: float, layout: str,
-                       reports: bool = False, orders: tuple = ()):
-    # ``reports`` is static: a program with progress callbacks is traced and cached
-    # apart from the one without (which stays exactly the program it always was).
-    # ``carry``: the run-up's start, members last (from :func:`_start_program`).
-    global TRACE_COUNT
-    TRACE_COUNT += 1
-    with progress.tracing_reports(reports):
-        if layout == "vmap":  # members first: one member's ODE, vmapped (its own schedule)
-            y0, phase0, status0 = carry
-            axes = (None,) + (1,) * (len(schedule) - 1)  # speeds shared; windows per member
-            # one member's sweep traced once by jit, then batched as a jaxpr: diffrax's
-            # and equinox's Python runs once with plain tracers, not under vmap's
-            # (a new shape's trace 2.5 -> 2.2 s, lowering 0.56 -> 0.21 s; the same program's
-            # results, bitwise)
-            return jax.vmap(jax.jit(lambda p, s, c: member_sweep(p, s, n_max, amplitude_bound, orders, carry=c)),
-                            in_axes=(0, axes, 0))(params, schedule, (y0.T, phase0.T, status0))
-        out = member_sweep(params, schedule, n_max, amplitude_bound, orders, carry=carry)  # (2, speeds[, orders], members)
-        return tuple(jnp.moveaxis(v, -1, 0) for v in out)
+def _segment_program(params: Params, block, carry, n_max: int, amplitude_bound: float, orders: tuple = ()):
+    """One segment of the speed scan of every member: ``(carry, outputs)`` after the
+    speed steps of ``block`` (:mod:`.segments`), from ``carry`` (members first)."""
+    axes = (None,) + (1,) * (len(block) - 1)  # speeds shared; windows per member
+    # one member's scan traced once by jit, then batched as a jaxpr: diffrax's and
+    # equinox's Python runs once with plain tracers, not under vmap's
+    return jax.vmap(jax.jit(lambda p, s, c: run_branch(p, s, n_max, amplitude_bound, c, orders)),
+                    in_axes=(0, axes, 0))(params, block, carry)
 
 
 def _start_program(params: Params, n_max: int):
-    return start_state(params, n_max)
+    """The run-up's start of every member (members first)."""
+    return jax.vmap(lambda p: start_state(p, n_max))(params)
 
 
 #: Start-state executions (LAPACK custom calls) run one at a time, in every thread
@@ -76,56 +64,12 @@ def _start_program(params: Params, n_max: int):
 _START_LOCK = threading.Lock()
 
 
-#: The layouts a batch can be integrated in: ``"vmap"`` (members first: one member's
-#: ODE, vmapped), the default, and ``"members-last"`` (one ODE over the batch, each state
-#: component a row over the members), kept for benchmarks (a private seam). Since the
-#: roller sum is one reduction (:func:`~dualrotor_jax._physics.bearing.bearing_force`)
-#: the vmapped program is the faster at every batch measured on the CPU: 1.46x members
-#: last at 64 members and 1.53x at 512, one thread, the package's windows
-#: (``benchmarks/README.md``, #16; the settle step alone:
-#: ``benchmarks/experiments/roller_sum.py``). The two round the window statistics
-#: differently (by an ulp: the end states agree bitwise), so a study never mixes them.
-#: A vmap of *one* member rounds as any other vmap (the roller pitch is computed behind
-#: a barrier, :func:`~dualrotor_jax._physics.bearing.roller_geometry`; until #16 a lone
-#: member ran beside a copy of itself, 1.5x its time).
-LAYOUTS = ("vmap", "members-last")
-
-#: Members-last shards hold a multiple of :data:`SHARD_LANES` members and at least
-#: :data:`MIN_SHARD_MEMBERS` (padded with copies of the last member, dropped after).
-#: With these shapes (and :data:`CPU_COMPILER_OPTIONS`) every member's arithmetic is
-#: the same whatever its shard's size and its position in it: XLA vectorises the
-#: member axis in whole 8-lane vectors, never a scalar remainder loop or the scalar
-#: code it emits for a few members, which round differently (``tests/test_sweep.py``;
-#: ``benchmarks/experiments/batch_rounding.py``).
-SHARD_LANES = 8
-MIN_SHARD_MEMBERS = 16
-
-
-#: XLA:CPU options of the compiled sweep. 512-bit vectors: measured 1.3x on the
-#: members-last step where the CPU has AVX-512 (``benchmarks/README.md``); LLVM
-#: caps the width at what the CPU supports, so elsewhere it changes nothing. No
-#: YNNPACK fusions: XLA hands the roller sums of shards above ~200 members to
-#: YNNPACK, whose reductions round differently from XLA's own loops, so a member's
-#: result would depend on its shard's size.
-CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512, "xla_cpu_experimental_ynn_fusion_type": ""}
-
-#: The options of ``batch_invariant=False``: XLA's default YNNPACK fusions, 1.38x the
-#: throughput of :data:`CPU_COMPILER_OPTIONS` on a 512-member shard (8.2e5 against
-#: 1.13e6 member-steps/s, one thread, ``benchmarks/experiments/batch_rounding.py``),
-#: at the price of results that round differently by shard size.
-FAST_CPU_COMPILER_OPTIONS = {"xla_cpu_prefer_vector_width": 512}
-
-_COMPILED: dict = {}
-
-#: Members per thread below which a batch is not split: vmapped shards of any size
-#: round alike, and two threads pay off from two members (one settle-heavy sweep on
-#: 2 cores: 1.35x one thread at 4 members, 1.6x at 10, 1.7x at 20; two lone members
-#: on two threads against both in one vmap: see ``benchmarks/README.md``).
+#: Members per thread below which a batch is not split: shards of any size round
+#: alike, and two threads pay off from two members.
 MIN_MEMBERS_PER_THREAD = 1
 
 #: Larger batches are integrated in shards of at most this many members, one after
-#: another on each thread: the step's working set then stays in cache (members last,
-#: batch 4096 in one piece: 1.2e6 member-steps/s against 1.8e6 at 512, one core).
+#: another on each thread, so that the step's working set stays in cache.
 MAX_MEMBERS_PER_SHARD = 512
 
 def available_cores() -> int:
@@ -153,48 +97,31 @@ def default_threads() -> int:
     return n
 
 
-def _compiled_programs(shard: Params, sched, n_max: int, amplitude_bound: float, layout: str, orders: tuple = (),
-                       batch_invariant: bool = True):
-    """``(start, sweep)``: the compiled start-state and batched-sweep programs for a
-    shard's shape, compiled once per shape (and backend) and shared by the threads;
-    the sweep with per-speed progress callbacks where a reporter is installed
-    (:mod:`.progress`), a program of its own."""
-    backend = jax.default_backend()
-    reports = progress.reports_wanted()
-    shape = (
-        jax.tree.structure(shard),
-        tuple((np.shape(x), np.asarray(x).dtype.str) for x in jax.tree.leaves(shard)),
-        n_max,
-        backend,
-    )
-    key = shape + (tuple(np.shape(x) for x in sched), amplitude_bound, layout, reports, orders, batch_invariant)
-    start, sweep = _COMPILED.get(shape), _COMPILED.get(key)
-    if start is None or sweep is None:
-        options = (CPU_COMPILER_OPTIONS if batch_invariant else FAST_CPU_COMPILER_OPTIONS) if backend == "cpu" else None
-        leaves, treedef = jax.tree.flatten(shard)
-        leaves = traces.spec(leaves)
-        with progress.compiling():
-            if start is None:
-                # over the parameters' leaves (an exported program's inputs are plain
-                # lists), called with the shard's; the carry's shapes from its outputs
-                # (tracing the start for them would undo a saved trace's gain)
-                compiled = traces.compile_program(
-                    "start", lambda xs: _start_program(jax.tree.unflatten(treedef, xs), n_max), (leaves,),
-                    static=(str(treedef), n_max), options=options)
-                carry_spec = traces.spec(compiled.out_info)
-                start = _COMPILED[shape] = (_on_leaves(compiled), carry_spec)
-            carry = start[1]
-            static = (str(treedef), n_max, amplitude_bound, layout, orders)
+def _compiled_programs(shard: Params, block, n_max: int, amplitude_bound: float, orders: tuple = (),
+                       batch_invariant: bool = True, programs: ProgramRegistry | None = None,
+                       reporter: progress_.Reporter | None = None):
+    """``(start, segment)``: the compiled start-state and speed-scan segment programs
+    for a shard's shape and a segment's length (``block``: one block of the
+    there-and-back schedule), from ``programs`` (default
+    :data:`~dualrotor_jax._engine.programs.PROGRAMS`; compiled once per shape and
+    backend, shared by the threads)."""
+    programs = _programs.PROGRAMS if programs is None else programs
+    options = compiler_options(batch_invariant)
+    leaves, treedef = jax.tree.flatten(shard)
+    leaves = traces.spec(leaves)
+    # over the parameters' leaves (an exported program's inputs are plain lists),
+    # called with the shard's; the carry's shapes from the start's outputs
+    start = programs.compile("start", lambda xs: _start_program(jax.tree.unflatten(treedef, xs), n_max), (leaves,),
+                             static=(str(treedef), n_max), options=options,
+                             announce=progress_.compiling(reporter, "the start-state program"))
 
-            def program(xs, sched, carry):
-                return _integrate_program(jax.tree.unflatten(treedef, xs), sched, carry, n_max, amplitude_bound, layout,
-                                          reports, orders)
+    def program(xs, block, carry):
+        return _segment_program(jax.tree.unflatten(treedef, xs), block, carry, n_max, amplitude_bound, orders)
 
-            # progress callbacks (``reports``) are not exportable: compiled afresh each process
-            compiled = traces.compile_program("sweep", program, (leaves, traces.spec(tuple(sched)), carry), static=static,
-                                              options=options, save=not reports)
-            sweep = _COMPILED[key] = _on_leaves(compiled)
-    return start[0], sweep
+    segment = programs.compile("sweep", program, (leaves, traces.spec(tuple(block)), traces.spec(start.out_info)),
+                               static=(str(treedef), n_max, amplitude_bound, orders), options=options,
+                               announce=progress_.compiling(reporter))
+    return _on_leaves(start), _on_leaves(segment)
 
 
 class _on_leaves:  # noqa: N801 - used as a function
@@ -211,14 +138,9 @@ class _on_leaves:  # noqa: N801 - used as a function
         return self.compiled.as_text()
 
 
-def shard_size(size: int, n: int, layout: str) -> int:
-    """Members per shard for ``size`` members split ``n`` ways: ``vmap``, an equal
-    share (a vmap of one rounds like any other, :data:`LAYOUTS`); members last, a
-    multiple of :data:`SHARD_LANES`, at least :data:`MIN_SHARD_MEMBERS`."""
-    per = -(-size // n)
-    if layout == "vmap":
-        return per
-    return max(MIN_SHARD_MEMBERS, -(-per // SHARD_LANES) * SHARD_LANES)
+def shard_size(size: int, n: int) -> int:
+    """Members per shard for ``size`` members split ``n`` ways: an equal share."""
+    return -(-size // n)
 
 
 def _shards(batch: Params, sched: tuple, per: int) -> list[tuple[Params, tuple]]:
@@ -242,11 +164,13 @@ def integrate_batch(
     *,
     n_max: int | None = None,
     threads: int | None = None,
-    layout: str | None = None,
     min_members_per_thread: int = MIN_MEMBERS_PER_THREAD,
     orders: tuple | None = None,
     batch_invariant: bool = True,
     chunks: int = 1,
+    progress: progress_.Reporter | None = None,
+    programs: ProgramRegistry | None = None,
+    speeds_per_segment: int | None = None,
 ) -> dict:
     """The compiled batched sweep: NumPy outputs of shape ``(members, 2, speeds)``.
 
@@ -256,7 +180,7 @@ def integrate_batch(
 
     ``threads`` (default :func:`default_threads`: every core of the process): the
     batch is split into equal shards (at least ``min_members_per_thread`` members
-    each, at most :data:`MAX_MEMBERS_PER_SHARD`, rounded up by :func:`shard_size`),
+    each, at most :data:`MAX_MEMBERS_PER_SHARD`),
     integrated concurrently by that many threads with one compiled program. A
     member's result is bitwise the same in every batch, whatever its size, split and
     the member's position, companions and their steps (tested).
@@ -264,8 +188,7 @@ def integrate_batch(
     ``batch_invariant`` (default True): XLA's YNNPACK fusions are off (they round the
     roller sums of shards above ~200 members differently). ``False`` turns them on,
     faster there, with results that agree with the invariant ones to rounding only.
-    ``layout`` (:data:`LAYOUTS`; default ``"vmap"``) and ``min_members_per_thread`` are
-    private seams for the tests and benchmarks.
+    ``min_members_per_thread`` is a private seam for the tests and benchmarks.
 
     ``orders`` (default: :func:`~dualrotor_jax._engine.orders.tracked_orders` of
     ``config.orders``, i.e. 1xLP, 1xHP and the user's) are the orders tracked in the
@@ -273,12 +196,16 @@ def integrate_batch(
     for the benchmark) compiles the program without order tracking, whose outputs
     then lack the order variables.
 
-    ``chunks`` (default 1): how many of a study's chunks the batch holds side by side
-    (:class:`~dualrotor_jax._study.executor.LocalExecutor`); progress reports then
-    count each finished speed that many times.
+    ``progress``: a :class:`~dualrotor_jax._engine.progress.Reporter` told of the
+    compiles and, after each segment of the speed scan (:mod:`.segments`), of the
+    speed steps done; ``chunks`` (default 1): how many of a study's chunks the batch
+    holds side by side (:class:`~dualrotor_jax._study.executor.LocalExecutor`), each
+    speed step then counting that many times. ``programs``: the
+    :class:`~dualrotor_jax._engine.programs.ProgramRegistry` to compile through
+    (default :data:`~dualrotor_jax._engine.programs.PROGRAMS`).
+    ``speeds_per_segment`` (a private seam for the tests): speed steps per segment
+    (default :func:`~.segments.segment_length`); results do not depend on it.
     """
-    global EXECUTION_COUNT
-    EXECUTION_COUNT += 1
     n_max = int(np.max(batch.bearing.Nb)) if n_max is None else int(n_max)
     threads = default_threads() if threads is None else int(threads)
     if threads < 1:
@@ -287,41 +214,47 @@ def integrate_batch(
     sched = (np.asarray(schedule["speeds"], np.float64),) + tuple(
         np.asarray(schedule[k], np.float64) for k in WINDOWS  # (speeds, members)
     )
-    layout = "vmap" if layout is None else layout
-    if layout not in LAYOUTS:
-        raise ValueError(f"layout: {layout!r} is not 'vmap' or 'members-last'.")
+    n_speeds = sched[0].size
     n = max(1, min(threads, size // max(1, int(min_members_per_thread))), -(-size // MAX_MEMBERS_PER_SHARD))
-    shards = _shards(batch, sched, shard_size(size, n, layout))
+    shards = _shards(batch, sched, shard_size(size, n))
     orders = tracked_orders(config.orders) if orders is None else tuple(orders)
-    start, sweep = _compiled_programs(*shards[0], n_max, float(config.amplitude_bound), layout, orders,
-                                      batch_invariant)
-    # callbacks per speed: one per member of a vmapped shard (padding copies too), one
-    # per members-last shard
-    per_shard = len(jax.tree.leaves(shards[0][0])[0]) if layout == "vmap" else 1
-    with progress.chunk_weight(per_shard * len(shards), chunks):
-        outs = _execute(start, sweep, shards, threads)
-    return {
-        name: np.concatenate([np.asarray(o[k]) for o in outs])[:size]
-        for k, name in enumerate(speed_outputs(orders))
-    }
+    # run-up then run-down as one scan over the speeds there and back, carrying the
+    # state through the top speed, in segments of one length
+    length = segment_length(2 * n_speeds) if speeds_per_segment is None else int(speeds_per_segment)
+    shards = [(shard, blocks(tuple(np.concatenate([a, a[::-1]]) for a in windows), length)) for shard, windows in shards]
+    start, segment = _compiled_programs(shards[0][0], shards[0][1][0], n_max, float(config.amplitude_bound), orders,
+                                        batch_invariant, programs, progress)
+    weight = max(1, int(chunks)) / len(shards)  # a chunk's speed step, per shard
+    report = None if progress is None else (lambda steps: progress.speeds_done(steps * weight))
+    outs = _execute(start, segment, shards, threads, 2 * n_speeds, report)
+    out = {name: np.concatenate([o[k] for o in outs])[:size] for k, name in enumerate(speed_outputs(orders))}
+    # (members, speeds there and back, ...) -> (members, direction, speed, ...), both
+    # directions in increasing speed order
+    return {k: np.stack([v[:, :n_speeds], v[:, n_speeds:][:, ::-1]], axis=1) for k, v in out.items()}
 
 
-def _execute(start, sweep, shards, threads: int) -> list:
-    """Run the compiled sweep on every ``(shard, windows)``: the start states first, one
-    at a time (:data:`_START_LOCK`), then the sweeps one after another, or concurrently
-    from ``threads`` threads."""
+def _execute(start, segment, shards, threads: int, total: int, report) -> list:
+    """Run the compiled speed scan on every ``(shard, blocks)``: the start states first,
+    one at a time (:data:`_START_LOCK`), then each shard's segments in turn
+    (:func:`~.segments.run_segments`), the shards one after another or concurrently
+    from ``threads`` threads; ``report(steps)`` after each segment."""
     carries = []
     with _START_LOCK:
         for shard, _ in shards:
             carries.append(jax.block_until_ready(start(shard)))
+
+    def run(shard_blocks, carry):
+        shard, schedule_blocks = shard_blocks
+        return run_segments(lambda block, c: segment(shard, block, c), carry, schedule_blocks, axis=1, total=total,
+                            on_segment=report)
+
     if len(shards) == 1 or threads == 1:
-        return [jax.block_until_ready(sweep(shard, sched, carry)) for (shard, sched), carry in zip(shards, carries)]
-    else:  # the executions run concurrently: XLA releases the GIL
-        x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
+        return [run(sb, carry) for sb, carry in zip(shards, carries)]
+    x64 = jax.config.read("jax_enable_x64")  # thread-local: carry the caller's into the threads
 
-        def run(shard_sched, carry):
-            with jax.enable_x64(x64):
-                return jax.block_until_ready(sweep(*shard_sched, carry))
+    def run_x64(shard_blocks, carry):  # the executions run concurrently: XLA releases the GIL
+        with jax.enable_x64(x64):
+            return run(shard_blocks, carry)
 
-        with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
-            return list(pool.map(run, shards, carries))
+    with ThreadPoolExecutor(min(threads, len(shards)), thread_name_prefix="dualrotor") as pool:
+        return list(pool.map(run_x64, shards, carries))

@@ -2,74 +2,63 @@
 
 A sweep stores, at every speed and direction, the state it continues from
 (``end_state``: the Eq. (1) state and the continuous phases,
-:data:`~dualrotor_jax._engine.continuation.END_STATE`). :func:`continue_branches`
+:data:`~dualrotor_jax._engine.speed_scan.END_STATE`). :func:`continue_branches`
 takes a batch of such starting points, each with its own parameters and its own
 speed schedule (the fine speeds across one jump), and runs every branch through the
-same speed step as the sweep (:func:`~dualrotor_jax._engine.continuation.run_branch`:
+same speed step as the sweep (:func:`~dualrotor_jax._engine.speed_scan.run_branch`:
 settle window, then the record window's statistics). The branches are ``vmap``-ed
 (members first), each with its own speeds and windows; a lone branch rounds as it
 would in a batch, as a lone member of a sweep does (``_engine/batched.py``). One
-compiled program per shape (branches, speeds, roller padding).
+compiled program per shape (branches, speeds per segment, roller padding): the
+scan runs in segments (:mod:`.segments`), bitwise as one scan.
 """
 
 from __future__ import annotations
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from .._params.groups import Params
 from .._physics.rotor import N_STATE
-from .batched import CPU_COMPILER_OPTIONS
 from .config import SweepConfig
+from . import programs as _programs
 from . import traces
-from .continuation import SPEED_OUTPUTS, run_branch
+from .progress import Reporter, compiling
+from .programs import ProgramRegistry, compiler_options
+from .segments import blocks, run_segments, segment_length
+from .speed_scan import SPEED_OUTPUTS, run_branch
 from .x64 import float64
 
 __all__ = ["continue_branches"]
 
-_COMPILED: dict = {}
+def _segment_program(params: Params, block, carry, n_max: int, amplitude_bound: float):
+    """One segment of every branch's speed scan: ``(carry, outputs)`` (branches first)."""
+    return jax.vmap(lambda p, sched, c: run_branch(p, sched, n_max, amplitude_bound, c))(params, block, carry)
 
 
-def _branches_program(params: Params, schedule, state, n_max: int, amplitude_bound: float):
-    def one(p, sched, s):
-        carry = (s[:N_STATE], s[N_STATE:], jnp.zeros((), jnp.int32))
-        return run_branch(p, sched, n_max, amplitude_bound, carry)[1]
+def _compiled(params, block, carry, n_max: int, amplitude_bound: float, programs=None, reporter=None):
+    """The compiled segment program for the branches' shape and a segment's length,
+    called as ``segment(params, block, carry)``."""
+    programs = _programs.PROGRAMS if programs is None else programs
+    leaves, treedef = jax.tree.flatten(params)
+    specs = traces.spec([*leaves, *block, *carry])
+    n_leaves, n_sched = len(leaves), len(block)
 
-    return jax.vmap(one)(params, schedule, state)
+    def program(xs):  # over plain lists, as a saved trace's inputs must be (:mod:`.traces`)
+        p = jax.tree.unflatten(treedef, xs[:n_leaves])
+        sched, c = tuple(xs[n_leaves:n_leaves + n_sched]), tuple(xs[n_leaves + n_sched:])
+        return _segment_program(p, sched, c, n_max, amplitude_bound)
 
-
-def _compiled(params, schedule, state, n_max: int, amplitude_bound: float):
-    key = (
-        jax.tree.structure(params),
-        tuple(np.shape(x) for x in jax.tree.leaves(params)),
-        tuple(np.shape(x) for x in schedule),
-        np.shape(state),
-        n_max,
-        amplitude_bound,
-        jax.default_backend(),
-    )
-    compiled = _COMPILED.get(key)
-    if compiled is None:
-        # the sweep's options: the same arithmetic as the sweep, in a batch of any size
-        options = CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else None
-        leaves, treedef = jax.tree.flatten(params)
-        specs = traces.spec([*leaves, *schedule, state])
-        n_leaves, n_sched = len(leaves), len(schedule)
-
-        def program(xs):  # over plain lists, as a saved trace's inputs must be (:mod:`.traces`)
-            p = jax.tree.unflatten(treedef, xs[:n_leaves])
-            return _branches_program(p, tuple(xs[n_leaves:n_leaves + n_sched]), xs[-1], n_max, amplitude_bound)
-
-        run = traces.compile_program("branches", program, (specs,), static=(str(treedef), n_sched, n_max, amplitude_bound),
-                                     options=options)
-        compiled = _COMPILED[key] = lambda p, sched, state: run([*jax.tree.leaves(p), *sched, state])
-    return compiled
+    # the sweep's options: the same arithmetic as the sweep, in a batch of any size
+    run = programs.compile("branches", program, (specs,), static=(str(treedef), n_sched, n_max, amplitude_bound),
+                           options=compiler_options(), announce=compiling(reporter, "the branches program"))
+    return lambda p, sched, c: run([*jax.tree.leaves(p), *sched, *c])
 
 
 @float64
 def continue_branches(params: Params, schedules: dict, state: np.ndarray, config: SweepConfig, *,
-                      n_max: int | None = None) -> dict:
+                      n_max: int | None = None, progress: Reporter | None = None,
+                      programs: ProgramRegistry | None = None) -> dict:
     """Continue ``branches`` branches, each from its own stored state (pure, compiled).
 
     Parameters
@@ -88,11 +77,18 @@ def continue_branches(params: Params, schedules: dict, state: np.ndarray, config
         Its ``amplitude_bound`` marks failed branches, as in the sweep.
     n_max : int, optional
         Roller padding (default: the largest ``Nb``).
+    progress : Reporter, optional
+        Told of the compile and, after each segment of the speed scan
+        (:mod:`.segments`), of the speed steps done (a step of all branches
+        counts one).
+    programs : ProgramRegistry, optional
+        The registry to compile through (default
+        :data:`~dualrotor_jax._engine.programs.PROGRAMS`).
 
     Returns
     -------
     dict of NumPy arrays of shape ``(branches, speeds)``
-        :data:`~dualrotor_jax._engine.continuation.SPEED_OUTPUTS` at each visited
+        :data:`~dualrotor_jax._engine.speed_scan.SPEED_OUTPUTS` at each visited
         speed (``end_state``: ``(branches, speeds, 19)``).
     """
     n_max = int(np.max(params.bearing.Nb)) if n_max is None else int(n_max)
@@ -101,6 +97,10 @@ def continue_branches(params: Params, schedules: dict, state: np.ndarray, config
     )
     state = np.asarray(state, np.float64)
     (n,) = params.batch_shape
-    compiled = _compiled(params, sched, state, n_max, float(config.amplitude_bound))
-    out = jax.block_until_ready(compiled(params, sched, state))
-    return {name: np.asarray(v)[:n] for name, v in zip(SPEED_OUTPUTS, out)}
+    carry = (state[:, :N_STATE], state[:, N_STATE:], np.zeros(n, np.int32))
+    total = sched[0].shape[1]
+    schedule_blocks = blocks(sched, segment_length(total), axis=1)
+    segment = _compiled(params, schedule_blocks[0], carry, n_max, float(config.amplitude_bound), programs, progress)
+    out = run_segments(lambda block, c: segment(params, block, c), carry, schedule_blocks, axis=1, total=total,
+                       on_segment=None if progress is None else progress.speeds_done)
+    return {name: v[:n] for name, v in zip(SPEED_OUTPUTS, out)}
