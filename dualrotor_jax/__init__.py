@@ -4,7 +4,7 @@ Dynamics), as whole parametric studies in one call.
 
 Float64: every public entry point runs under ``jax.enable_x64(True)`` and returns
 NumPy/xarray float64 results, leaving the caller's JAX session as it was (see
-``dualrotor_jax._x64``).
+``dualrotor_jax._engine.x64``).
 """
 
 import logging as _logging

@@ -1,4 +1,4 @@
-"""The phases' sine and cosine (``_trig.sincos``) against NumPy's libm."""
+"""The phases' sine and cosine (``_physics.trig.sincos``) against NumPy's libm."""
 
 import jax
 import jax.numpy as jnp

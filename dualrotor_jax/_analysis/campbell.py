@@ -239,9 +239,6 @@ def _dataset(params, speeds, bearing, info, data) -> xr.Dataset:
     return ds
 
 
-EXCITATIONS = ("1xLP", "1xHP", "roller passing")
-
-
 def excitation_ratios(campbell_ds: xr.Dataset, *, roller_passing: bool = False) -> dict[str, float]:
     """``{excitation: r}``: the lines ``r omega1`` (rad/s) of the LP unbalance (1),
     the HP unbalance (``|lam|``) and, optionally, the roller passing (``Nb |omega_c|

@@ -112,7 +112,7 @@ def take_schedule(schedule: dict, members, size: int | None = None) -> dict:
 
 def _check_phase_range(batch: Params, speeds, settle_s, half_record_s) -> None:
     """The phases within a window reach ``2 pi + omega T``; refuse a schedule beyond
-    the range where :func:`~dualrotor_jax._trig.sincos` is accurate."""
+    the range where :func:`~dualrotor_jax._physics.trig.sincos` is accurate."""
     lam = np.abs(np.atleast_1d(batch.operating.lam))
     fastest = np.asarray(speeds) * max(1.0, float(lam.max()))  # |omega_c| lies between omega1 and omega2
     reach = float(np.max(2 * np.pi + fastest * np.maximum(settle_s, half_record_s)))

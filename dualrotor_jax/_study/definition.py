@@ -100,10 +100,6 @@ class StudyDefinition:
         """``{parameter: [values]}`` in SI units."""
         return {a.name: list(a.values) for a in self.axes}
 
-    @property
-    def base_params(self) -> Params:
-        return self.base
-
     def to_record(self) -> dict:
         """Everything needed to re-run the study (JSON-able, SI units)."""
         return {
@@ -120,8 +116,6 @@ class StudyDefinition:
             "plot_vars": list(self.plot_vars),
             **({} if self.jump_resolution is None else {"jump_resolution_rad_s": self.jump_resolution}),
         }
-
-    to_dict = to_record
 
     @classmethod
     def from_record(cls, record: Mapping | str) -> StudyDefinition:

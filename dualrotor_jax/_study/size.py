@@ -69,19 +69,19 @@ def check_size(mode: str, axes: Sequence[StudyAxis], n_speeds: int) -> tuple[int
     return members, thermal
 
 
-#: Conservative engine rates (member-steps/s per thread, every thread busy) by members
-#: per thread: half of those measured on the project's 2-core CPU with the package's
-#: windows (AMD EPYC, 19-20 Dec 2026, #16 session 10: a lone member 7.6e5, the main
-#: job; 10 members on each of two threads 1.55e6, the paper study; 64 and 512 members
-#: 1.9e6 and 2.1e6, one core, ``benchmarks/ci.py``), so that the estimate errs long.
+#: Engine rates the estimate assumes, in member-steps/s per thread with every thread
+#: busy, by members per thread ``((members, rate), ...)``, interpolated log-log between
+#: the entries (a larger batch per thread integrates faster per member). They are set
+#: on the slow side, so that the estimate errs long; ``benchmarks/ci.py`` measures the
+#: engine's actual rates.
 _RATES = ((1, 3.8e5), (10, 7.5e5), (64, 9.5e5), (512, 1.05e6))
 #: One-at-a-time studies of at most this many members are planned for the estimate
 #: (about a millisecond per member), to count their distinct members: the bound of
 #: :func:`member_counts` counts the shared base once per axis. Larger ones, and product
 #: and zip studies (whose bound is their count), are not planned twice.
 _PLANNED_UP_TO = 512
-#: Seconds to compile the engine, once per process, cold (README: 10-17 s), with
-#: margin; a shape compiled before loads from the cache in about a second.
+#: Seconds allowed for compiling the engine, once per process and cold (a shape
+#: compiled before loads from the compilation cache much faster).
 _COMPILE_S = 20.0
 
 

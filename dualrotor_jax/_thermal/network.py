@@ -85,7 +85,7 @@ def load_vector(Q_r, Q_i, Q_o, R_LP, R_HP, T_inf):
 
 
 def network_system(resistances, Q_r, Q_i, Q_o, T_inf):
-    """``(A, B)`` of Eq. (8) from a :class:`~dualrotor_jax._resistances.ThermalResistances`
+    """``(A, B)`` of Eq. (8) from a :class:`~dualrotor_jax._thermal.resistances.ThermalResistances`
     and the heats of Eq. (6) (W), broadcast to one batch shape."""
     r = resistances
     R = (r.R_ri, r.R_ro, r.R_i, r.R_o, r.R_Lr, r.R_Li, r.R_Lo, r.R_LP, r.R_HP)

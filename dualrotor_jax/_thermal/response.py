@@ -6,9 +6,9 @@ direction, and never integrates the dynamics again. So a sweep's dataset can be
 re-evaluated cheaply for other thermal parameters (``nu``, ``T_inf``, ...), which by
 construction leave the jump speeds unchanged (paper Figs. 18-19).
 
-Per point: friction heat (:mod:`._friction`, Eqs. 4-6), the nine resistances
-(:mod:`._resistances`, Eqs. 9-15), and the six node temperatures of the network
-(:mod:`._network`, Eqs. 7-8).
+Per point: friction heat (:mod:`.friction`, Eqs. 4-6), the nine resistances
+(:mod:`.resistances`, Eqs. 9-15), and the six node temperatures of the network
+(:mod:`.network`, Eqs. 7-8).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ __all__ = ["ThermalFlag", "THERMAL_VARIABLES", "thermal_response", "thermal_data
 
 class ThermalFlag(enum.IntFlag):
     """Bits of the ``thermal_flags`` variable: a correlation used outside its validity
-    range (ranges on :class:`~dualrotor_jax._resistances.ThermalOptions`), or a
+    range (ranges on :class:`~dualrotor_jax._thermal.resistances.ThermalOptions`), or a
     Gauss-Seidel solve that did not converge."""
 
     OK = 0
