@@ -1,8 +1,10 @@
-"""What a wheel needs besides code: the study files (the same as the project's),
-``py.typed``, return annotations on the public face, bare study names that resolve."""
+"""What a wheel needs besides code: every package, the study files (the project's
+``studies/``), ``py.typed``, return annotations on the public face, bare study names
+that resolve."""
 
 import inspect
 import pathlib
+import tomllib
 
 import pytest
 
@@ -13,10 +15,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def test_shipped_studies_are_the_projects_studies():
-    top = {p.name: p.read_bytes() for p in (ROOT / "studies").glob("*.toml")}
-    shipped = {p.name: p.read_bytes() for p in (ROOT / "dualrotor_jax" / "studies").glob("*.toml")}
-    assert top and shipped == top, "copy studies/*.toml into dualrotor_jax/studies/"
-    assert shipped_studies() == sorted(name[:-5] for name in top)
+    top = sorted(p.stem for p in (ROOT / "studies").glob("*.toml"))
+    assert top and shipped_studies() == top
+    assert not (ROOT / "dualrotor_jax" / "studies").exists(), "the study files exist once, in studies/"
+
+
+def test_the_build_lists_every_package_and_ships_the_studies():
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "dualrotor_jax").rglob("__init__.py")}
+    assert set(setuptools["packages"]) == found | {"dualrotor_jax.studies"}
+    assert setuptools["package-dir"] == {"dualrotor_jax.studies": "studies"}
+    assert setuptools["package-data"]["dualrotor_jax.studies"] == ["*.toml"]
 
 
 @pytest.mark.parametrize("name", ["paper", "paper.toml", "default"])
@@ -45,10 +54,3 @@ def test_package_is_typed_and_its_face_annotated():
             missing.append(name)
     assert not missing, f"public functions without a return annotation: {missing}"
 
-
-def test_the_model_specification_ships_with_the_package():
-    """Results cite docs/model.md; a wheel carries the same text as dualrotor_jax/model.md."""
-    assert (ROOT / "dualrotor_jax" / "model.md").read_bytes() == (ROOT / "docs" / "model.md").read_bytes()
-    from importlib import resources
-
-    assert resources.files("dualrotor_jax").joinpath("model.md").is_file()

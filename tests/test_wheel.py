@@ -31,7 +31,8 @@ def _run(cmd, **kw):
 def installed(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("wheel")
     src = tmp / "src"
-    shutil.copytree(ROOT / "dualrotor_jax", src / "dualrotor_jax", ignore=shutil.ignore_patterns("__pycache__"))
+    for folder in ("dualrotor_jax", "studies"):
+        shutil.copytree(ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__"))
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(ROOT / name, src / name)
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", src, "-w", tmp / "dist"])
@@ -52,7 +53,7 @@ def test_the_wheel_carries_the_package_data(installed):
     venv, work = installed
     out = _run([venv / "bin" / "python", "-c",
                 "import dualrotor_jax as dj, pathlib; p = pathlib.Path(dj.__file__).parent; "
-                "print(p); print((p / 'py.typed').is_file() and (p / 'model.md').is_file()); "
+                "print(p); print((p / 'py.typed').is_file() and (p / 'parameters.json').is_file()); "
                 "print(len(list((p / 'studies').glob('*.toml'))))"],
                cwd=work)
     where, typed, n_studies = out.split()

@@ -1,8 +1,9 @@
-"""The study files shipped inside the package (``dualrotor_jax/studies/*.toml``).
+"""The study files shipped with the package: the project's top-level ``studies/*.toml``.
 
-A wheel carries the same study files as the project's top-level ``studies/`` folder
-(the copies users read and edit; a test keeps both sets identical), so that
-``dualrotor run paper`` or ``read_study("default.toml")`` works from any folder.
+The study files exist once, in the project's ``studies/`` folder; a wheel carries them
+as ``dualrotor_jax/studies`` (the build configuration maps the folder there), so that
+``dualrotor run paper`` or ``read_study("default.toml")`` works from any folder, in an
+installed package and in a source checkout alike.
 """
 
 from __future__ import annotations
@@ -13,13 +14,18 @@ from importlib import resources
 __all__ = ["shipped_studies", "shipped_study"]
 
 
-def _folder():
-    return resources.files("dualrotor_jax").joinpath("studies")
+def _folder() -> pathlib.Path:
+    """The shipped studies: inside an installed package, else the source checkout's
+    ``studies/`` beside the package."""
+    package = pathlib.Path(str(resources.files("dualrotor_jax")))
+    installed = package / "studies"
+    return installed if installed.is_dir() else package.parent / "studies"
 
 
 def shipped_studies() -> list[str]:
     """Names (file stems) of the shipped study files, sorted."""
-    return sorted(p.name[: -len(".toml")] for p in _folder().iterdir() if p.name.endswith(".toml"))
+    folder = _folder()
+    return sorted(p.stem for p in folder.glob("*.toml")) if folder.is_dir() else []
 
 
 def shipped_study(name) -> pathlib.Path | None:
@@ -31,4 +37,4 @@ def shipped_study(name) -> pathlib.Path | None:
     stem = text[: -len(".toml")] if text.endswith(".toml") else text
     if stem not in shipped_studies():
         return None
-    return pathlib.Path(str(_folder().joinpath(f"{stem}.toml")))
+    return _folder() / f"{stem}.toml"
