@@ -28,8 +28,8 @@ from .._engine.continuation import SPEED_OUTPUTS
 from .._engine.schedule import WINDOWS, make_schedule
 from .._params.batch import stack_params, unstack_params
 from .._params.errors import InputError
-from .._params.groups import default_params
 from .._params.units import angular_speed
+from .._results.members import grid_params
 from .jumps import _composite, _curves, _steps, find_jumps
 
 __all__ = ["refine_jumps"]
@@ -63,27 +63,6 @@ def _resolution(resolution) -> float:
     if not (math.isfinite(value) and value > 0):
         raise InputError(f"refine_jumps: resolution = {resolution!r}: must be a speed > 0 (rad/s).")
     return value
-
-
-def _grid_params(ds: xr.Dataset, grid_dims: tuple, grid_shape: tuple):
-    """The parameter set of every grid point (a batch over the flattened grid): the
-    recorded values, with a grid coordinate where it varies a parameter and the
-    per-member lists of a batch indexed by ``member``."""
-    pdict = json.loads(ds.attrs["parameters"])
-    allow = bool(pdict.pop("allow_any_lam", {"value": False})["value"])
-    sets = []
-    for idx in np.ndindex(*grid_shape):
-        point = dict(zip(grid_dims, idx))
-        values = {}
-        for name, entry in pdict.items():
-            if name in ds.coords and ds[name].ndim and set(ds[name].dims) <= set(grid_dims):
-                values[name] = ds[name].isel({d: point[d] for d in ds[name].dims}).item()
-            elif isinstance(entry["value"], list):
-                values[name] = entry["value"][point["member"]]
-            else:
-                values[name] = entry["value"]
-        sets.append(default_params(allow_any_lam=allow, **values))
-    return stack_params(sets)
 
 
 def _fine_speeds(start: float, end: float, resolution: float, lo: float, hi: float) -> np.ndarray:
@@ -237,7 +216,7 @@ def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> 
         mid = coarse if jump_speed == "midpoint" else find_jumps(ds, var, **{**jump_options, "jump_speed": "midpoint"})
     curves = _curves(ds[var])
     grid_shape = curves.up.shape[:-1]
-    batch = _grid_params(ds, curves.grid_dims, grid_shape)
+    batch = grid_params(ds, curves.grid_dims)
     jobs = _jobs(mid, last, curves, grid_shape, resolution)
     state = np.asarray(ds["end_state"].transpose(*curves.grid_dims, "direction", "speed", "state"))
     state = state[..., np.argsort(np.asarray(ds["speed"])), :]

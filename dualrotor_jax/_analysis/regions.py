@@ -32,17 +32,19 @@ penetrations from delta0/5 to 2 delta0 (1.1e7 to 1.0e8 N/m).
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 import xarray as xr
 
-from .._params.groups import BearingParams, OperatingParams, RotorParams, default_params
+from .._params.batch import take_members
+from .._params.groups import BearingParams, OperatingParams, Params, RotorParams
 from .._params.spec import group_meta
 from .._physics.rotor import N_DOF
+from .._results.members import grid_params
 from .campbell import campbell, critical_speeds
 from .linearise import bearing_geometry, linearise, mass_matrix
 
@@ -71,9 +73,24 @@ def whirl_contact_stiffness(Kb: float, Nb: float, delta0: float, penetration: fl
     return float(F / R)
 
 
+@dataclass(frozen=True)
+class _Dynamics:
+    """A parameter set, compared and hashed by what the critical speeds depend on:
+    the dynamic parameters but the unbalances (which scale the forcing, not the
+    modes)."""
+
+    key: tuple
+    params: Params = field(compare=False, hash=False)
+
+    @classmethod
+    def of(cls, params: Params) -> _Dynamics:
+        key = tuple((n, float(params.get(n))) for n in _DYNAMIC_NAMES if n not in ("e1", "e2"))
+        return cls(key, params)
+
+
 @lru_cache(maxsize=256)
-def _critical_pair(key: tuple, top_speed: float) -> tuple[float, float, float]:
-    params = default_params(**dict(key[1:]), allow_any_lam=key[0])
+def _critical_pair(dynamics: _Dynamics, top_speed: float) -> tuple[float, float, float]:
+    params = dynamics.params
     b = params.bearing
     k = whirl_contact_stiffness(float(b.Kb), float(b.Nb), float(b.delta0), PENETRATION * float(b.delta0))
     if k <= 0:
@@ -131,40 +148,17 @@ def contact_critical_speeds(params, speeds, stiffness: float) -> tuple[float, fl
     return out[0], out[1]
 
 
-def _point_values(pdict: dict, ds: xr.Dataset, grid_dims: tuple, idx: tuple) -> dict:
-    """Dynamic parameter values at one grid point: coordinates along the grid dims
-    first (a study's axes, a batch's varied fields), then the recorded values (a
-    batch's per-member lists indexed by ``member``)."""
-    point = dict(zip(grid_dims, idx))
-    values = {}
-    for name in _DYNAMIC_NAMES:
-        if name in ds.coords and set(ds[name].dims) <= set(grid_dims):
-            values[name] = ds[name].isel({d: point[d] for d in ds[name].dims}).item()
-            continue
-        v = pdict[name]["value"]
-        if isinstance(v, list):
-            if "member" not in point:
-                raise ValueError(f"find_jumps: parameter {name!r} varies but is not a coordinate of the grid.")
-            v = v[point["member"]]
-        values[name] = v
-    return values
-
-
 def region_boundaries(ds: xr.Dataset, grid_dims: tuple, grid_shape: tuple, speeds: np.ndarray) -> dict:
-    """Per grid point, from the parameters a result records: ``critical_speed``
-    (shape ``grid + (2,)``: omega_A*, omega_B*, rad/s), ``region_boundary`` (rad/s)
-    and ``contact_stiffness`` (N/m). Each distinct dynamic parameter set is analysed
-    once."""
-    pdict = json.loads(ds.attrs["parameters"])
-    allow = bool(pdict.get("allow_any_lam", {"value": False})["value"])
+    """Per grid point, from the parameter sets of the result
+    (:func:`~dualrotor_jax._results.members.grid_params`): ``critical_speed`` (shape
+    ``grid + (2,)``: omega_A*, omega_B*, rad/s), ``region_boundary`` (rad/s) and
+    ``contact_stiffness`` (N/m). Each distinct dynamic parameter set is analysed once."""
+    points = grid_params(ds, grid_dims)
     top = 2.0 * float(np.max(speeds))
     crit = np.full(grid_shape + (2,), np.nan)
     stiffness = np.full(grid_shape, np.nan)
-    for idx in np.ndindex(*grid_shape):
-        values = _point_values(pdict, ds, grid_dims, idx)
-        # the unbalances scale the forcing, not the critical speeds: not part of the key
-        key = (allow,) + tuple((n, float(values[n])) for n in _DYNAMIC_NAMES if n not in ("e1", "e2"))
-        a, b, k = _critical_pair(key, top)
+    for i, idx in enumerate(np.ndindex(*grid_shape)):
+        a, b, k = _critical_pair(_Dynamics.of(take_members(points, i)), top)
         crit[idx] = (a, b)
         stiffness[idx] = k
     boundary = np.sqrt(crit[..., 0] * crit[..., 1])

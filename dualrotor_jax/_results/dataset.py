@@ -16,12 +16,13 @@ import xarray as xr
 from .._engine.config import SweepConfig
 from .._engine.orders import order_label, tracked_orders
 from .._params.spec import group_meta
-from .._params.batch import stack_params
-from .._params.groups import Params, default_params
+from .._params.batch import take_members
+from .._params.groups import Params
 from .._engine.continuation import END_STATE
 from .._engine.status import Status, status_table
 from .._version import __version__
 from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs
+from .members import result_members, with_member_table
 
 __all__ = ["VARIABLES", "ORDER_VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs", "select_members"]
 
@@ -80,14 +81,15 @@ def parameter_record(params: Params) -> str:
     return json.dumps(pdict)
 
 
-def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
-    """attrs recording every parameter with its source, the solver settings and the
-    versions of the package and of JAX/diffrax."""
+def provenance_attrs(params: Params, config: SweepConfig, record: str | None = None) -> dict[str, Any]:
+    """attrs recording every parameter with its source (``record``, the JSON of
+    :func:`parameter_record`, computed from ``params`` where not given), the solver
+    settings and the versions of the package and of JAX/diffrax."""
     import diffrax
     import jax
 
-    calibrated = sorted(k for k, e in params.to_dict().items() if str(e["source"]).startswith("calibrated"))
-    record = parameter_record(params)
+    record = parameter_record(params) if record is None else record
+    calibrated = sorted(k for k, e in json.loads(record).items() if str(e["source"]).startswith("calibrated"))
     return {
         "Conventions": CONVENTIONS,
         "title": "dualrotor-jax run-up / run-down sweep",
@@ -105,14 +107,18 @@ def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
         "diffrax_version": diffrax.__version__,
         "model": (
             "Gao, Hou, Chen et al., Nonlinear Dynamics: Eqs. (1)-(15) as specified in the project's "
-            "docs/model.md (shipped in the package as dualrotor_jax/model.md)"
+            "docs/model.md"
         ),
         "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
 
 
-def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *, batched: bool) -> xr.Dataset:
-    """Assemble the dataset of a sweep from the compiled program's outputs."""
+def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *, batched: bool,
+                  record: str | None = None) -> xr.Dataset:
+    """Assemble the dataset of a sweep from the compiled program's outputs: the
+    variables, their labels, the member table of ``batch``
+    (:mod:`~dualrotor_jax._results.members`) and the provenance (``record``: the
+    ``parameters`` attr, by default :func:`parameter_record` of ``batch``)."""
     dims = ("member", "direction", "speed")
     data_vars = {}
     for name in ("amplitude_lp", "amplitude_hp", "dynamic_load", "mean_force_x", "mean_force_y", "stressed_rollers", "window_variation"):
@@ -172,34 +178,25 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
         for fname, meta in group_meta(type(getattr(batch, gname))).items():
             if fname in ds.coords:
                 ds[fname].attrs.update(units=meta.unit, long_name=meta.description, source=meta.source)
-    ds.attrs.update(provenance_attrs(batch, config))
+    ds.attrs.update(provenance_attrs(batch, config, record))
     ds["status"].attrs.update(flag_attrs(Status, ds.attrs["status_codes"], "status_flag"))
     if not batched:
         ds = ds.isel(member=0, drop=True)
         ds = ds.drop_vars([c for c in ds.coords if c not in ("speed", "direction", "state", "state_units", "order", "order_p", "order_q")], errors="ignore")
-    return ds
+        return with_member_table(ds, batch, 0)
+    return with_member_table(ds, batch, xr.DataArray(np.arange(n), dims="member"))
 
 
 def params_from_dataset(ds: xr.Dataset) -> Params:
-    """The parameters a result was computed with, from its ``parameters`` attr:
-    a single set, or a batch over ``member`` where the values differ."""
-    pdict = json.loads(ds.attrs["parameters"])
-    allow = bool(pdict.pop("allow_any_lam", {"value": False})["value"])
-    n = ds.sizes.get("member")
-    values = {}
-    for name, entry in pdict.items():
-        v = entry["value"]
-        if isinstance(v, list):
-            values[name] = np.asarray(v)
-        elif n is not None:
-            values[name] = np.full(n, v)
-        else:
-            values[name] = v
-    if n is None:
-        return default_params(allow_any_lam=allow, **values)
-    return stack_params(
-        [default_params(allow_any_lam=allow, **{k: v[i] for k, v in values.items()}) for i in range(n)]
-    )
+    """The parameters a result was computed with (its member table,
+    :func:`~dualrotor_jax._results.members.result_members`): one set for a result
+    without grid dims (a single sweep), else a batch with one member per grid point,
+    in the order of ``ds["parameter_set_index"].values.ravel()`` (a batch sweep: along
+    ``member``)."""
+    sets, index = result_members(ds)
+    if index.ndim == 0:
+        return take_members(sets, int(index))
+    return take_members(sets, np.asarray(index.values).reshape(-1))
 
 
 def select_members(ds: xr.Dataset, index, params: Params) -> xr.Dataset:

@@ -16,7 +16,8 @@ import hashlib
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from .._results.display import RESULT_SYMBOLS
 from .._thermal.response import THERMAL_VARIABLES, check_thermal_method
 from .._version import __version__
 from .axes import MODES, StudyAxis, axis_points, build_axes
+from .plan import StudyPlan, build_plan
 from .size import check_size
 
 __all__ = ["StudyDefinition", "define_study", "GridPointError"]
@@ -78,6 +80,9 @@ class StudyDefinition:
         Not part of the dynamics (nor of the digest).
     source : str
         The file it came from, if any (not part of the record).
+    plan : StudyPlan
+        Its views and distinct dynamic members, every grid point validated
+        (:func:`~dualrotor_jax._study.plan.build_plan`; not part of the record).
     """
 
     name: str
@@ -93,12 +98,19 @@ class StudyDefinition:
     plot_vars: tuple = ()
     jump_resolution: float | None = None
     source: str = ""
+    plan: StudyPlan | None = field(default=None, compare=False, repr=False)
 
     # -- views of the definition -----------------------------------------------------
     @property
     def grid(self) -> dict:
         """``{parameter: [values]}`` in SI units."""
         return {a.name: list(a.values) for a in self.axes}
+
+    @cached_property
+    def base_record(self) -> dict:
+        """The base's parameter record (``Params.to_dict``), computed once; callers copy
+        before changing it."""
+        return self.base.to_dict()
 
     def to_record(self) -> dict:
         """Everything needed to re-run the study (JSON-able, SI units)."""
@@ -140,7 +152,7 @@ class StudyDefinition:
         (a checkpoint is resumed only into the study it was written for)."""
         payload = {k: v for k, v in self.to_record().items()
                    if k not in ("name", "plot_vars", "jump_resolution_rad_s")}
-        payload["base_parameters"] = {k: e["value"] for k, e in self.base.to_dict().items()}
+        payload["base_parameters"] = {k: e["value"] for k, e in self.base_record.items()}
         payload["version"] = __version__
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -222,14 +234,23 @@ def _check_base(params, overrides, allow_out_of_bounds) -> tuple[Params, dict]:
 
 
 def _check_points(base: Params, axes: Sequence[StudyAxis]) -> None:
-    """Every grid value must be a valid parameter value about this base (errors name
-    the point)."""
+    """Every grid value by itself about this base (errors name the axis and the point)."""
     for a in axes:
         for point in axis_points([a]):
             try:
                 base.replace(**point)
             except InputError as exc:
                 raise GridPointError(a.name, f"grid point {point}: {exc}") from None
+
+
+def _plan(mode: str, axes: tuple, base: Params) -> StudyPlan:
+    """The study's plan, every grid point validated once; a refused value is named
+    with its axis (a value refused by itself first, else the combination)."""
+    try:
+        return build_plan(mode, axes, base)
+    except InputError as exc:
+        _check_points(base, axes)  # only on refusal: which axis holds a bad value
+        raise GridPointError(axes[0].name if axes else "", str(exc)) from None
 
 
 def _check_mode(mode: str, axes: Sequence[StudyAxis]) -> None:
@@ -259,7 +280,7 @@ def define_study(
     jump_resolution=None,
 ) -> StudyDefinition:
     """Validate a study's parts into a :class:`StudyDefinition` (the one place a study
-    is validated). ``params`` (a base set) or ``overrides`` (of the defaults, by
+    is validated, every grid point included: the definition carries its plan). ``params`` (a base set) or ``overrides`` (of the defaults, by
     name or symbol, values with units) give the base; the other arguments are those
     of :func:`~dualrotor_jax.run_study`; ``allow_out_of_bounds=True`` admits base and
     grid values outside the physical bounds (:mod:`~dualrotor_jax._params.bounds`)
@@ -284,9 +305,8 @@ def define_study(
     axes = tuple(build_axes(grid))
     _check_mode(mode, axes)
     check_size(mode, axes, speeds.size)  # from the axis lengths: nothing built yet
-    _check_points(base, axes)
     return StudyDefinition(
         name=name, mode=mode, axes=axes, speeds=speeds, base=base, overrides=recorded, config=config,
         chunk_size=chunk_size, thermal_method=thermal_method, description=description,
-        plot_vars=plot_vars, jump_resolution=jump_resolution, source=str(source),
+        plot_vars=plot_vars, jump_resolution=jump_resolution, source=str(source), plan=_plan(mode, axes, base),
     )

@@ -76,6 +76,8 @@ def integrate_members(
     progress: bool | None = None,
     checkpoint=None,
     executor=None,
+    schedule: dict | None = None,
+    record: str | None = None,
 ) -> xr.Dataset:
     """Dynamics of a batch of members, chunked: a sweep dataset with a ``member`` dim.
 
@@ -88,9 +90,13 @@ def integrate_members(
     are taken from it and every new chunk is written to it as soon as it is done
     (in this process, when its round of chunks side by side is done).
     The chunks run on ``executor`` (see :mod:`~dualrotor_jax._study.executor`).
+    ``schedule``: the members' step schedule where the caller checked the physics and
+    made it (:func:`~dualrotor_jax._engine.schedule.make_schedule`), else both are done
+    here; ``record``: the dataset's ``parameters`` attr, if not that of ``members``.
     """
-    check_physics(members)
-    schedule = make_schedule(members, speeds, config)
+    if schedule is None:
+        check_physics(members)
+        schedule = make_schedule(members, speeds, config)
     n = members.batch_shape[0]
     size = min(chunk_size, n)
     outs, tasks = _chunk_tasks(members, schedule, config, size, checkpoint)
@@ -109,7 +115,7 @@ def integrate_members(
 
         executor.run(tasks, done)
     out = {k: np.concatenate([outs[i][k] for i in sorted(outs)]) for k in outs[0]}
-    return sweep_dataset(out, schedule, members, config, batched=True)
+    return sweep_dataset(out, schedule, members, config, batched=True, record=record)
 
 
 def _assemble(study: StudyDefinition, plan: StudyPlan, members_ds: xr.Dataset):
@@ -124,7 +130,7 @@ def _assemble(study: StudyDefinition, plan: StudyPlan, members_ds: xr.Dataset):
                 "title": f"dualrotor-jax one-at-a-time study {study.name}".strip(),
                 "study": json.dumps(study.to_record()),
                 "integrated_members": plan.n_members,
-                "parameters": json.dumps(study.base.to_dict()),
+                "parameters": json.dumps(study.base_record),
                 "dualrotor_jax_version": members_ds.attrs["dualrotor_jax_version"],
             }
         )
@@ -233,25 +239,26 @@ def run_study(
         )
     plan = plan_study(study)
     check_physics(plan.members)
-    make_schedule(plan.members, study.speeds, study.config)  # steps and phases checked before any file
+    schedule = make_schedule(plan.members, study.speeds, study.config)  # steps and phases checked before any file
     if output is None:
-        return _run(study, plan, None, progress=progress, executor=executor, threads=threads)
+        return _run(study, plan, schedule, None, progress=progress, executor=executor, threads=threads)
     lengths = chunk_lengths(plan.n_members, study.chunk_size)
     with StudyOutput(output, study, lengths, resume=resume, overwrite=overwrite, report=report) as out:
         if out.action == "complete":
             return out.existing
-        result = _run(study, plan, out.checkpoint, progress=progress, executor=executor, threads=threads)
+        result = _run(study, plan, schedule, out.checkpoint, progress=progress, executor=executor, threads=threads)
         out.publish(result)
     return result
 
 
-def _run(study: StudyDefinition, plan: StudyPlan, checkpoint, *, progress, executor, threads):
-    """Integrate the plan's members (on ``executor``, into ``checkpoint``) and assemble the result."""
+def _run(study: StudyDefinition, plan: StudyPlan, schedule: dict, checkpoint, *, progress, executor, threads):
+    """Integrate the plan's members by ``schedule`` (on ``executor``, into ``checkpoint``)
+    and assemble the result."""
     runner = resolve_executor(executor, threads=threads)
     try:
         members_ds = integrate_members(
             plan.members, study.speeds, study.config, chunk_size=study.chunk_size, progress=progress,
-            checkpoint=checkpoint, executor=runner,
+            checkpoint=checkpoint, executor=runner, schedule=schedule, record=json.dumps(study.base_record),
         )
     finally:
         if runner is not executor:

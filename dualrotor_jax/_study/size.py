@@ -20,6 +20,7 @@ from .._params.batch import stack_params
 from .._params.errors import InputError
 from .._params.groups import Params
 from .axes import StudyAxis
+from .plan import plan_study
 
 __all__ = ["member_counts", "check_size", "estimate_memory", "RuntimeEstimate", "runtime_estimate"]
 
@@ -75,11 +76,6 @@ def check_size(mode: str, axes: Sequence[StudyAxis], n_speeds: int) -> tuple[int
 #: on the slow side, so that the estimate errs long; ``benchmarks/ci.py`` measures the
 #: engine's actual rates.
 _RATES = ((1, 3.8e5), (10, 7.5e5), (64, 9.5e5), (512, 1.05e6))
-#: One-at-a-time studies of at most this many members are planned for the estimate
-#: (about a millisecond per member), to count their distinct members: the bound of
-#: :func:`member_counts` counts the shared base once per axis. Larger ones, and product
-#: and zip studies (whose bound is their count), are not planned twice.
-_PLANNED_UP_TO = 512
 #: Seconds allowed for compiling the engine, once per process and cold (a shape
 #: compiled before loads from the compilation cache much faster).
 _COMPILE_S = 20.0
@@ -145,14 +141,10 @@ def _envelope(base: Params, axes: Sequence[StudyAxis]) -> Params:
 
 def runtime_estimate(study, threads: int = 1) -> RuntimeEstimate:
     """The integration time of a :class:`~dualrotor_jax.StudyDefinition` on ``threads``
-    threads (or Dask workers) from its member count and the step schedule of its
-    extreme members (which also checks the steps per window and the phase range),
-    before it is planned or run."""
-    members, _ = member_counts(study.mode, study.axes)
-    if study.mode == "one-at-a-time" and members <= _PLANNED_UP_TO:
-        from .plan import plan_study  # here: the plan imports the definition, which imports this module
-
-        members = plan_study(study).n_members
+    threads (or Dask workers) from its distinct members (its plan) and the step schedule
+    of its extreme members (which also checks the steps per window and the phase
+    range), before it runs."""
+    members = plan_study(study).n_members
     speeds, chunk_size = study.speeds, study.chunk_size
     schedule = make_schedule(_envelope(study.base, study.axes), speeds, study.config)
     # a chunk's window runs to its members' largest step count: the envelope's, per speed

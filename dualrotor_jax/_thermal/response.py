@@ -31,7 +31,9 @@ from .._params.spec import group_meta
 from .._params.groups import Params, ThermalParams, resolve_name
 from .resistances import ThermalOptions, thermal_resistances
 from .._results.cf import DIMENSIONLESS, flag_attrs, parameter_attrs
-from .._results.dataset import parameter_record, params_from_dataset
+from .._params.batch import take_members
+from .._results.dataset import parameter_record
+from .._results.members import INDEX, result_members, with_member_table
 from .._engine.status import Status, status_table
 from .._engine.x64 import float64
 
@@ -200,12 +202,16 @@ def _resolve_thermal(params: Params, thermal_params, overrides) -> ThermalParams
     return full.replace(**overrides).thermal if overrides else full.thermal
 
 
-def _along_member(value, like: xr.DataArray):
-    """A parameter leaf as an array aligned with ``like`` (scalar, or batched along
-    ``member``)."""
+def _along_member(value, like: xr.DataArray, index: xr.DataArray | None = None):
+    """A parameter leaf as an array aligned with ``like``: a scalar, a batch along
+    ``member`` (``index`` None), or one value per parameter set, each grid point taking
+    the set ``index`` (an int DataArray over grid dims of ``like``) names."""
     a = np.asarray(value)
     if a.ndim == 0:
         return a
+    if index is not None:
+        da = xr.DataArray(a[np.asarray(index.values)], dims=index.dims)
+        return da.broadcast_like(like).transpose(*like.dims).values
     if "member" not in like.dims:
         raise ValueError(
             f"thermal parameters batched with shape {a.shape} need a dataset with a "
@@ -224,7 +230,8 @@ def _check_dataset(ds: xr.Dataset, *, needs_record: bool) -> None:
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"ds: expected an xarray.Dataset from dualrotor_jax.sweep, got {type(ds).__name__}.")
     missing = [v for v in ("dynamic_load", "stressed_rollers") if v not in ds]
-    if missing or "speed" not in ds.coords or (needs_record and "parameters" not in ds.attrs):
+    unrecorded = needs_record and "parameters" not in ds.attrs and INDEX not in ds.variables
+    if missing or "speed" not in ds.coords or unrecorded:
         raise ValueError(
             "ds: expected a sweep dataset with variables 'dynamic_load' and "
             "'stressed_rollers', coordinate 'speed'"
@@ -236,18 +243,25 @@ def _check_dataset(ds: xr.Dataset, *, needs_record: bool) -> None:
         raise ValueError("ds: 'stressed_rollers' and 'dynamic_load' must share their dims.")
 
 
-def _record_thermal(out: xr.Dataset, params: Params, tp: ThermalParams) -> xr.Dataset:
-    """Record the parameters used (the dynamics' with these thermal ones) in
-    attrs['parameters'] and, where a thermal value differs between members, as a
-    member coordinate."""
+def _record_thermal(out: xr.Dataset, params: Params, tp: ThermalParams, index: xr.DataArray | None) -> xr.Dataset:
+    """Record the parameters used (the dynamics' with these thermal ones) in the
+    member table, in attrs['parameters'] and, where a thermal value differs between
+    the members of a batch, as a member coordinate."""
+    by_set = index is not None and index.dims == ("member",)  # a batch sweep's own sets
     for name, meta in group_meta(ThermalParams).items():
         value = np.asarray(getattr(tp, name))
-        if value.ndim > 0 and bool(np.any(value != value.ravel()[0])):
+        if by_set and value.ndim:
+            value = value[np.asarray(index.values)]
+        if (index is None or by_set) and value.ndim > 0 and bool(np.any(value != value.ravel()[0])):
             out.coords[name] = ("member", value)
             out[name].attrs.update(units=meta.unit, long_name=meta.description, source=meta.source)
-        elif name in out.coords:
+        elif name in out.coords and out[name].dims == ("member",):
             out = out.drop_vars(name)
-    out.attrs["parameters"] = parameter_record(dataclasses.replace(params, thermal=tp))
+    used = dataclasses.replace(params, thermal=tp)
+    if index is None:  # one set, or a batch along member
+        index = 0 if used.batch_shape == () else xr.DataArray(np.arange(used.batch_shape[0]), dims="member")
+    out = with_member_table(out, used, index)
+    out.attrs["parameters"] = parameter_record(used)
     out.attrs.update(parameter_attrs(out.attrs["parameters"]))
     return out
 
@@ -272,21 +286,29 @@ def thermal_dataset(
     max_iterations: int = GS_MAX_ITERATIONS,
     tolerance: float = GS_TOLERANCE,
     options: ThermalOptions | None = None,
+    index: xr.DataArray | None = None,
+    record: bool = True,
 ) -> xr.Dataset:
     """The thermal evaluation of a sweep's dataset, from parameter objects.
 
-    ``params`` are the parameters the dynamics of ``ds`` were integrated with (one
-    set, or a batch along ``ds``'s ``member`` dim), ``thermal`` the thermal set to
-    evaluate (single or batched along ``member``). Inputs must already be validated
-    (:func:`thermal_response` is the checked public form). Returns a new dataset.
+    ``params`` are the parameters the dynamics of ``ds`` were integrated with and
+    ``thermal`` the thermal set to evaluate: each one set, or a batch along ``ds``'s
+    ``member`` dim, or, with ``index`` (an int DataArray over grid dims of ``ds``),
+    a batch of parameter sets of which each grid point takes the one ``index`` names
+    (:func:`~dualrotor_jax._results.members.result_members`). Inputs must already be
+    validated (:func:`thermal_response` is the checked public form). With ``record``,
+    the parameters used are recorded (member table, ``attrs["parameters"]``); without,
+    the caller records them. Returns a new dataset.
     """
     options = ThermalOptions() if options is None else options
     like = ds["dynamic_load"]
+    if index is not None:  # the grid points' sets may vary along dims the dynamics do not (thermal axes)
+        like = like.broadcast_like(index).transpose(*index.dims, ...)
     dims = like.dims
-    align = functools.partial(_along_member, like=like)
+    align = functools.partial(_along_member, like=like, index=index)
     inputs = (
         like.values.astype(np.float64),
-        ds["stressed_rollers"].transpose(*dims).values.astype(np.float64),
+        ds["stressed_rollers"].broadcast_like(like).transpose(*dims).values.astype(np.float64),
         ds["speed"].broadcast_like(like).transpose(*dims).values.astype(np.float64),
         align(params.operating.lam),
         jax.tree.map(align, params.bearing),
@@ -313,12 +335,13 @@ def thermal_dataset(
     )
     not_converged = np.where(np.asarray(converged), 0, int(Status.THERMAL_NOT_CONVERGED)).astype(np.int32)
     if "status" in ds:
-        status = ds["status"].transpose(*dims).values.astype(np.int32) | not_converged
+        status = ds["status"].broadcast_like(like).transpose(*dims).values.astype(np.int32) | not_converged
         out["status"] = (dims, status, dict(ds["status"].attrs))
     else:
         out["status"] = (dims, not_converged, {"units": DIMENSIONLESS, "long_name": "status bit field (0 = ok)",
                                                **flag_attrs(Status, status_table(), "status_flag")})
-    out = _record_thermal(out, params, thermal)
+    if record:
+        out = _record_thermal(out, params, thermal, index)
     out.attrs.update(_solver_record(method, tolerance, max_iterations, options))
     return out
 
@@ -349,8 +372,9 @@ def thermal_response(
         batched along ``member`` (shape ``(n_members,)``).
     params : Params, optional
         The parameters the sweep was integrated with (single, or a batch along
-        ``member``); default: read from the dataset's ``attrs["parameters"]``, the
-        record a saved result carries.
+        ``member``); default: the result's own (its member table,
+        :func:`~dualrotor_jax._results.members.result_members`), for a sweep or any
+        dataset of a study.
     method : {"direct", "gauss-seidel"}
         Solver of Eq. (8): LU (default) or the paper's Gauss-Seidel iteration.
     max_iterations : int
@@ -384,14 +408,31 @@ def thermal_response(
         raise ValueError(f"tolerance: expected a float > 0 (K), got {tolerance!r}.")
     if options is not None and not isinstance(options, ThermalOptions):
         raise TypeError(f"options: expected ThermalOptions, got {type(options).__name__}.")
+    index = None
     if params is None:
-        params = params_from_dataset(ds)  # a saved result: its record is the source
+        params, index = _members_of(ds, thermal_params)  # a result's own parameter sets
     elif not isinstance(params, Params):
         raise TypeError(f"params: expected Params or None, got {type(params).__name__}.")
     tp = _resolve_thermal(params, thermal_params, overrides)
     return thermal_dataset(
-        ds, params, tp, method=method, max_iterations=max_iterations, tolerance=tolerance, options=options
+        ds, params, tp, method=method, max_iterations=max_iterations, tolerance=tolerance, options=options,
+        index=index,
     )
+
+
+def _members_of(ds: xr.Dataset, thermal_params) -> tuple[Params, xr.DataArray | None]:
+    """The parameter sets of ``ds`` and their index; one set per member (index None:
+    along ``member``) where ``thermal_params`` are batched along ``member``."""
+    sets, index = result_members(ds)
+    batched = isinstance(thermal_params, ThermalParams) and any(np.ndim(x) for x in jax.tree.leaves(thermal_params))
+    if not batched:
+        return sets, index
+    if index.dims != ("member",):
+        raise ValueError(
+            "thermal parameters batched along 'member' need a batch sweep's dataset (dim 'member'); "
+            f"this one's parameter sets are over {list(index.dims) or 'no dims'}."
+        )
+    return take_members(sets, np.asarray(index.values)), None
 
 
 def _jsonable(v):
