@@ -24,7 +24,7 @@ from .._version import __version__
 from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs
 from .members import result_members, with_member_table
 
-__all__ = ["VARIABLES", "ORDER_VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs", "select_members"]
+__all__ = ["VARIABLES", "ORDER_VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs"]
 
 #: ``{name: (units, long_name)}`` of every result variable the package writes.
 VARIABLES: dict[str, tuple[str, str]] = {
@@ -197,12 +197,3 @@ def params_from_dataset(ds: xr.Dataset) -> Params:
     if index.ndim == 0:
         return take_members(sets, int(index))
     return take_members(sets, np.asarray(index.values).reshape(-1))
-
-
-def select_members(ds: xr.Dataset, index, params: Params) -> xr.Dataset:
-    """``ds.isel(member=index)`` with its ``parameters`` attr rewritten for the
-    selected members, whose parameters (a batch) are ``params``."""
-    out = ds.isel(member=[int(i) for i in np.atleast_1d(index)])
-    record = parameter_record(params)
-    out.attrs = {**ds.attrs, "parameters": record, **parameter_attrs(record)}  # never the caller's dict
-    return out
