@@ -8,12 +8,13 @@ value (broadcasting). The dynamic members are integrated as a batch in chunks of
 ``chunk_size`` (bounded memory), every chunk through the same compiled program (the
 last chunk is padded), with a step schedule common to the whole study.
 
-The flow: :func:`~dualrotor_jax._study.definition.define_study` validates once,
-:func:`~dualrotor_jax._study.plan.plan_study` finds the members and the step schedule
-is checked, :class:`~dualrotor_jax._study.output.StudyOutput` reserves the output and
-decides between start and resume, :func:`integrate_members` integrates the chunks
-(checkpointed, on an executor), :mod:`~dualrotor_jax._study.assemble` labels the
-result, and the result replaces the output whole.
+The flow: :func:`~dualrotor_jax._study.definition.define_study` validates once and
+plans the members (:func:`~dualrotor_jax._study.plan.build_plan`), :func:`run_study`
+checks their physics and makes the step schedule once,
+:class:`~dualrotor_jax._study.output.StudyOutput` reserves the output and decides
+between start and resume, :func:`integrate_members` integrates the chunks by that
+schedule (checkpointed, on an executor), :mod:`~dualrotor_jax._study.assemble` labels
+the result with its member table, and the result replaces the output whole.
 """
 
 from __future__ import annotations
