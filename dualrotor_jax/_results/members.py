@@ -103,14 +103,14 @@ def _grid_dims(ds: xr.Dataset) -> tuple:
     return ("member",) if "member" in ds.dims else ()
 
 
-def _from_record(ds: xr.Dataset) -> tuple[Params, xr.DataArray]:
-    """A result without a member table: one set per grid point, from the JSON record
-    (lists over ``member`` in a batch) and the coordinates of varied parameters."""
+def _from_record(ds: xr.Dataset, dims: tuple) -> tuple[Params, xr.DataArray]:
+    """A result without a member table: one set per point of the grid dims ``dims``,
+    from the JSON record (lists over ``member`` in a batch) and the coordinates of
+    varied parameters."""
     if "parameters" not in ds.attrs:
         raise ValueError("the result records no parameters (no member table, no attrs['parameters']); "
                          "it is not a dualrotor-jax result, or pass its parameters explicitly.")
     pdict = json.loads(ds.attrs["parameters"])
-    dims = _grid_dims(ds)
     shape = tuple(ds.sizes[d] for d in dims)
     sets = []
     for idx in np.ndindex(*shape):
@@ -140,7 +140,7 @@ def result_members(ds: xr.Dataset) -> tuple[Params, xr.DataArray]:
         raise TypeError(f"expected the xarray Dataset of a result, got {type(ds).__name__}.")
     if INDEX in ds.variables:
         return _from_table(ds)
-    return _from_record(ds)
+    return _from_record(ds, _grid_dims(ds))
 
 
 def grid_params(ds: xr.Dataset, grid_dims: tuple) -> Params:
@@ -148,7 +148,7 @@ def grid_params(ds: xr.Dataset, grid_dims: tuple) -> Params:
     ``ds`` (a batch, flattened in C order): dims of the grid the sets do not vary along
     are broadcast; along dims of the sets the variable does not vary along (the thermal
     axes of a study, for a dynamic variable) the first set is taken."""
-    sets, index = result_members(ds)
+    sets, index = _from_table(ds) if INDEX in ds.variables else _from_record(ds, tuple(grid_dims))
     index = index.isel({d: 0 for d in index.dims if d not in grid_dims})
     index = index.expand_dims({d: ds.sizes[d] for d in grid_dims if d not in index.dims}).transpose(*grid_dims)
     return take_members(sets, np.asarray(index.values).reshape(-1))
