@@ -214,8 +214,7 @@ def main(argv=None) -> int:
         # the cold compile of the main job's shape (one member) in an empty cache, while
         # the other core fills the benchmark's cache (programs a previous run left load);
         # the first core then fills the rest, so that on a clean machine (every program
-        # cold) the two cores share the work: measured alone on one core (session 10)
-        # the engine's three shapes took 24-29 s each, the floor's 43 s, numba 12 s
+        # cold) the two cores share the work
         a = _spawn("compile", empty, "--core", str(cores[0]), "--kinds", "engine_1")
         b = _spawn("compile", cache, "--core", str(other), "--kinds", "engine_1,engine_64,engine_512")
         cold = _result(a)

@@ -1,34 +1,28 @@
-"""Is a member's result independent of the batch it is integrated in? (#17 item 4)
+"""Is a member's result independent of the batch it is integrated in? 
 
 Integrates one target member at different positions of batches of different sizes,
 beside companions with other speed ratios and roller numbers (so other steps), in
 the vmapped layout, and says which results agree bitwise with the target alone through
 ``dj.sweep``. Then times what the invariance costs: a lone member with
-``batch_invariant=False`` against the default (since #16's session 7 the same program
-but for the compiler options, so about 1x), and a 512-member shard with and without
+``batch_invariant=False`` against the default (the same program but for the compiler
+options), and a 512-member shard with and without
 XLA's YNNPACK fusions. Short windows; a few
 minutes on 2 cores.
 
     .venv/bin/python benchmarks/experiments/batch_rounding.py
 
-What it showed (17 Dec 2026, 2-core Xeon with AVX-512, jax 0.10.2), and what the
-engine does about each cause:
+The causes of batch-dependent rounding it checks, and what the engine does about each:
 
 1. Step times. Diffrax's ``ConstantStepSize`` forms step ends as fractions of the
    window (``t1 k / n``), off whole numbers by an ulp depending on ``n``; a member
-   held after its own steps inside a longer window saw other times than alone.
-   ``UnitSteps`` now steps ``t + 1``, exact.
+   held after its own steps inside a longer window would see other times than alone.
+   ``UnitSteps`` steps ``t + 1``, exact.
 2. YNNPACK. Above ~200 members XLA:CPU hands the roller sums to YNNPACK, which
-   rounds differently from XLA's own loops (members 256-512 differed from 16-128
-   by ~1e-12). Turned off in ``CPU_COMPILER_OPTIONS``.
-3. Scalar code. For a few members XLA emits scalar loops, and for a shard that is no
-   whole number of 8-lane vectors a scalar remainder: both round differently.
-   Members-last shards are padded to a multiple of 8, at least 16.
-4. A vmap of one member rounded differently (~1e-12). Until #16 a lone member ran
-   beside a copy of itself; the cause was XLA rewriting the roller pitch
-   ``2 pi k / Nb`` differently where ``Nb`` is a broadcast of one member (18 Dec 2026),
-   and the pitch is now computed behind an optimization barrier
-   (``_physics/bearing.py``): a vmap of one is bitwise any batch.
+   rounds differently from XLA's own loops (by ~1e-12). Turned off in
+   ``CPU_COMPILER_OPTIONS``.
+3. The roller pitch. XLA rewrites ``2 pi k / Nb`` differently where ``Nb`` is a
+   broadcast of one member (~1e-12); the pitch is computed behind an optimization
+   barrier (``_physics/bearing.py``): a vmap of one is bitwise any batch.
 
 With all four, every case below agrees bitwise.
 """

@@ -1,5 +1,5 @@
 """The Hertz powers of the rollers that can be loaded, and no others: an exact roller
-window, measured against the package's all-roller sum and against no power at all (#16).
+window, measured against the package's all-roller sum and against no power at all.
 
 With a clearance (``delta0 >= 0``) roller ``k`` is loaded only where
 ``r cos(psi_k - theta) > delta0 >= 0``, ``(r, theta)`` the displacement in the cage
@@ -20,11 +20,6 @@ and roller numbers.
 
     taskset -c 0 .venv/bin/python benchmarks/experiments/roller_window.py [--steps 2000]
 
-What it showed (19-20 Dec 2026, 2-core AMD EPYC, jax 0.10.2, one pinned core, best of 5,
-two runs): exact (same loaded rollers, forces within 1e-13 of the largest), but only
-1.05x the package at 64 members and 1.06x at 512, slower at batch 1 (55 kernels per step
-against 35), and a member no longer rounds alike alone and in a batch; ``no-power`` ran
-1.7x at 64 and 1.8x at 512. Not in the package; ``benchmarks/README.md`` (session 10).
 """
 
 from __future__ import annotations

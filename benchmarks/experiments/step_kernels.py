@@ -1,5 +1,5 @@
-"""What one RK4 step costs, and why: the settle window of the engine against the two
-ways it was written before session 8 (#16).
+"""What one RK4 step costs, and why: the settle window of the engine against two
+other ways of writing it.
 
 XLA:CPU runs a step as a chain of kernels (fusions). Two things made them dearer than
 the arithmetic needs:
@@ -21,11 +21,6 @@ is bitwise the same alone and in every batch (the engine's batch invariance).
 
     taskset -c 0 .venv/bin/python benchmarks/experiments/step_kernels.py [--steps 2000]
 
-What it showed (19 Dec 2026, a 2-core AMD EPYC, jax 0.10.2, one pinned core, best of 5;
-the noise is +-20 % at batch 1), member-steps/s at batch 1 / 2 / 64 / 512: package 7.2e5 /
-1.17e6 / 2.09e6 / 2.65e6 (35 kernels per step), kb-inside 3.7e5 / 8.5e5 / 1.37e6 / 1.33e6
-(27), trig-in-stages 7.1e5 / 7.5e5 / 1.98e6 / 1.77e6 (29); every variant bitwise the same
-alone and in every batch. More in ``benchmarks/README.md`` (session 8).
 """
 
 from __future__ import annotations
@@ -45,7 +40,7 @@ BATCHES = (1, 2, 64, 512)
 
 
 def _kb_inside():
-    """The bearing force as written before session 8 (``Kb * sum``)."""
+    """The bearing force with ``Kb`` inside the roller sum (``Kb * sum``)."""
     import jax.numpy as jnp
 
     from dualrotor_jax._physics import bearing

@@ -147,8 +147,7 @@ def record_tally(orders=()):
     steady response is made of; elsewhere its error is O(dt^2), far below the step's
     own (at 600 rad/s the rule moves F_b by 1e-8 at 64 steps per period, where going
     from 16 to 64 steps moves it by 4e-6). Integrating them as RK4 states instead, four
-    stages each, made a record step 1.5x as dear as a settle step
-    (``benchmarks/README.md``, #16). The bearing force is the one the step's first
+    stages each, would make a record step about 1.5x as dear as a settle step. The bearing force is the one the step's first
     stage needs: ``rate`` returns both, the field and the integrals' rate.
     """
     order_rate = order_tally(orders) if orders else None
