@@ -97,9 +97,9 @@ def unbalance_forcing(tau, args):
     (:func:`~dualrotor_jax._physics.rotor.unbalance_sincos`) at step times ``tau``
     (shape ``(k,)``), each of shape ``(k, 2, *batch)``.
 
-    Computed once per step and carried to the next step's stages, where XLA had
-    recomputed them in every kernel that used them: 1.05-1.6x the settle step's speed,
-    depending on the batch (``benchmarks/experiments/step_kernels.py``). The cage
+    Computed once per step and carried to the next step's stages, so that XLA does not
+    recompute them in every kernel that uses them
+    (``benchmarks/experiments/step_kernels.py`` measures the difference). The cage
     angle's sine and cosine are not carried but computed where the bearing rotates into the cage frame: carried,
     they reached that rotation as loaded inputs whose multiply-adds LLVM contracted
     into FMAs differently for a lone member than in a batch (an ulp per step, found

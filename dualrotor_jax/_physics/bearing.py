@@ -66,8 +66,8 @@ def _inverse_ninth_root(x):
 
     Seed from the exponent bits (``bits(x^a) ~ B + a (bits(x) - B)``, B the bits of
     1.0: relative error below 7 % for every positive normal ``x``), then five
-    division-free Newton steps ``s <- s (10 - x s^9) / 9``; measured worst error
-    after each: 2.8e-2, 3.6e-3, 6.4e-5, 2.1e-8, 4.4e-15.
+    division-free Newton steps ``s <- s (10 - x s^9) / 9``; the worst relative error
+    after each step: 2.8e-2, 3.6e-3, 6.4e-5, 2.1e-8, 4.4e-15.
     """
     # the bits of 1.0 and the matching integer type, float64 or (a 32-bit session) float32
     one, itype = (0x3FF0000000000000, jnp.int64) if x.dtype == jnp.float64 else (0x3F800000, jnp.int32)

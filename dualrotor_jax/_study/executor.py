@@ -4,8 +4,7 @@ Each chunk of the flattened grid is one task. In this process
 (:class:`LocalExecutor`) the chunks run as many at a time as there are threads,
 side by side in one batch, one chunk's members per thread: a thread then integrates
 a whole chunk rather than a piece of one, and the engine integrates a larger batch
-faster per member (the paper study's two 10-member chunks on 2 cores: 1.2x,
-``benchmarks/README.md``). On a Dask cluster
+faster per member. On a Dask cluster
 (:mod:`distributed`), a worker compiles the engine once (the first chunk of a
 shape) and reuses it for every later chunk; results come back in any order and are
 placed in grid order, and each one is written to the study's checkpoint as it
