@@ -152,6 +152,9 @@ def test_cli_refines_the_jumps_of_a_run_and_of_a_file(tmp_path, capsys):
     assert "refined to 5 rad/s" in capsys.readouterr().out
     assert main(["info", str(out), "--refine-jumps", "-1"]) == 2
     assert main(["info", str(out), "--refine-jumps", "5"]) == 0  # a bare number is rad/s
+    assert main(["info", str(out), "--refine-jumps", "5", "--replicas", "2"]) == 0
+    assert "over 2 replicas" in capsys.readouterr().out
+    assert main(["info", str(out), "--refine-jumps", "5", "--replicas", "0"]) == 2
 
 
 @pytest.mark.slow
@@ -210,3 +213,102 @@ def test_a_refine_job_does_not_depend_on_its_batch(coarse_sweep):
     alone, together = jobs([0]), jobs([1, 2] * 20 + [0])  # 41 jobs, the lone one last
     for name in ("dynamic_load", "amplitude_lp", "end_state", "status"):
         np.testing.assert_array_equal(together[name][-1], alone[name][0], err_msg=name)
+
+
+# -- jump ensembles ---------------------------------------------------------------------
+SHORT = SweepConfig(settle_time=0.05, record_revolutions=4)
+
+
+@pytest.fixture(scope="module")
+def short_sweep():
+    return dj.sweep(dj.default_params(), np.arange(650.0, 711.0, 10.0), config=SHORT, thermal=False)
+
+
+@pytest.fixture(scope="module")
+def replicated(short_sweep):
+    return dj.refine_jumps(short_sweep, 2.0, replicas=3, seed=7)
+
+
+def test_the_perturbation_is_small_and_documented():
+    """Replica 0 is the stored state; the others move x1, y1, x2, y2 by at most
+    1e-4 delta0 (1e-9 m at the defaults) and their velocities by 1e-4 delta0 omega1,
+    nothing else; the same key draws the same states, another seed others."""
+    from dualrotor_jax._analysis.ensemble import PERTURBATION, perturbed_starts
+
+    state = np.linspace(-1.0, 1.0, 19) * 1e-5
+    delta0, omega = 1e-5, 700.0
+    starts = perturbed_starts(state, delta0, omega, 50, (0, 1, 0, 1))
+    np.testing.assert_array_equal(starts[0], state)
+    moved = starts[1:] - state
+    assert PERTURBATION * delta0 == pytest.approx(1e-9)
+    assert np.all(np.abs(moved[:, [0, 1, 4, 5]]) <= 1e-9) and np.all(np.abs(moved[:, [0, 1, 4, 5]]).max(axis=0) > 5e-10)
+    assert np.all(np.abs(moved[:, [8, 9, 12, 13]]) <= 1e-9 * omega)
+    untouched = [i for i in range(19) if i not in (0, 1, 4, 5, 8, 9, 12, 13)]
+    assert not np.any(moved[:, untouched])
+    np.testing.assert_array_equal(perturbed_starts(state, delta0, omega, 50, (0, 1, 0, 1)), starts)
+    assert not np.array_equal(perturbed_starts(state, delta0, omega, 50, (1, 1, 0, 1)), starts)
+
+
+def test_replica_zero_is_the_single_refinement_bitwise(short_sweep, replicated):
+    """``replicas=1`` is the refinement from the stored state alone; in an ensemble
+    replica 0 is that same continuation, bitwise, whatever runs beside it."""
+    single = dj.refine_jumps(short_sweep, 2.0)
+    assert "replica" not in single.dims
+    for name in ("omega_up", "omega_down", "bistable_width", "jump_up", "jump_down", "omega_up_uncertainty"):
+        np.testing.assert_array_equal(replicated[name].isel(replica=0).values, single[name].values, err_msg=name)
+
+
+def test_an_ensemble_carries_its_interval_seed_and_size(replicated):
+    import json
+
+    assert replicated.omega_down.dims == ("region", "replica") and replicated.sizes["replica"] == 3
+    record = json.loads(replicated.attrs["jump_refinement"])
+    assert record["replicas"] == 3 and record["seed"] == 7 and record["perturbation_of_delta0"] == 1e-4
+    for name in ("omega_up", "omega_down", "bistable_width"):
+        values = replicated[name].values
+        lo, med, hi = (replicated[f"{name}_{q}"].values for q in ("q05", "median", "q95"))
+        found = ~np.all(np.isnan(values), axis=-1)
+        assert np.all(np.nanmin(values, -1)[found] <= lo[found]) and np.all(lo[found] <= med[found])
+        assert np.all(med[found] <= hi[found]) and np.all(hi[found] <= np.nanmax(values, -1)[found])
+        np.testing.assert_array_equal(med[found], np.nanmedian(values, -1)[found])
+    for d in ("up", "down"):  # deterministic: every replica within one fine step
+        v = replicated[f"omega_{d}"].values
+        found = ~np.all(np.isnan(v), axis=-1)
+        spread = np.full(found.shape, np.inf)
+        spread[found] = np.nanmax(v[found], -1) - np.nanmin(v[found], -1)
+        np.testing.assert_array_equal(replicated[f"omega_{d}_deterministic"].values, spread <= 2.0)
+
+
+def test_the_branches_split_over_threads_are_the_batch_run_at_once(short_sweep):
+    """The ensemble's threaded run (equal shards, the last padded) gives every branch
+    bitwise what one batch gives it."""
+    from dualrotor_jax._analysis.ensemble import perturbed_starts, run_branches
+    from dualrotor_jax._engine.config import member_schedule
+
+    base = dj.default_params()
+    state = short_sweep.end_state.sel(direction="up", speed=700.0).values
+    starts = perturbed_starts(state, 1e-5, 700.0, 5, (0, 0, 0, 0))
+    speeds = np.array([701.0, 702.0])
+    batch = dj.stack_params([base] * 5)
+    windows = member_schedule(SHORT, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o)
+    schedules = {"speeds": np.tile(speeds, (5, 1)), **{k: w.T for k, w in zip(("n_settle", "dt_settle", "n_record", "dt_record"), windows)}}
+    one, split = run_branches(batch, schedules, starts, SHORT, threads=1), run_branches(batch, schedules, starts, SHORT, threads=2)
+    for name in ("dynamic_load", "end_state", "status"):
+        np.testing.assert_array_equal(split[name], one[name], err_msg=name)
+
+
+@pytest.mark.parametrize("bad", [0, -3, 2.5, True, 10**9])
+def test_refuses_bad_replica_counts_before_compiling(short_sweep, bad):
+    with pytest.raises(dj.InputError, match="replicas"):
+        dj.refine_jumps(short_sweep, 2.0, replicas=bad)
+
+
+def test_study_file_jump_replicas(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = 1\nreplicas = 8\n')
+    study = dj.read_study(f)
+    assert study.jump_replicas == 8
+    assert dj.StudyDefinition.from_record(study.to_record()).jump_replicas == 8
+    f.write_text('[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = 1\nreplicas = 0\n')
+    with pytest.raises(dj.InputError, match=r"\[jumps\] replicas"):
+        dj.read_study(f)

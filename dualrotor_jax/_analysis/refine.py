@@ -11,6 +11,14 @@ compiled program (:func:`~dualrotor_jax._engine.branches.continue_branches`). Th
 jump is then found in the fine sequence by the same rule as ``find_jumps`` (step 4:
 the first abrupt fall met in the direction of travel, grown while neighbouring steps
 are abrupt too), with the same thresholds.
+
+Where the branch entering a bracket rattles (the lower branches), the state it
+enters with is effectively random, and one refinement is one draw of the jump speed.
+With ``replicas=N`` every bracket is continued ``N`` times: replica 0 from the stored
+state itself, the others from it perturbed by a small random displacement and
+velocity (:data:`~dualrotor_jax._analysis.ensemble.PERTURBATION`, seeded). All
+replicas of all brackets run in the same batch; the result gives each jump speed per
+replica, its median and its 5-95 % interval.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ from .._params.batch import stack_params, unstack_params
 from .._params.errors import InputError
 from .._params.groups import default_params
 from .._params.units import angular_speed
+from .ensemble import PERTURBATION, check_count, check_memory, check_seed, perturbed_starts, replica_interval, run_branches
 from .jumps import _composite, _curves, _steps, find_jumps
 
 __all__ = ["refine_jumps"]
@@ -42,6 +51,10 @@ _UNCERTAINTY = {
     "omega_down_uncertainty": "half-width of the interval the run-down jump lies in (refined)",
     "bistable_width_uncertainty": "uncertainty of bistable_width: the sum of the jump speeds' uncertainties",
 }
+#: The refined variables that gain a ``replica`` dim with ``replicas > 1``.
+REPLICATED = ("omega_up", "omega_down", "bistable_width", "jump_up", "jump_down") + tuple(_UNCERTAINTY)
+#: ... and those summarised by their median and 5-95 % interval.
+SUMMARISED = ("omega_up", "omega_down", "bistable_width", "jump_up", "jump_down")
 
 
 def _check_input(ds, var: str) -> None:
@@ -165,8 +178,9 @@ def _locate(job: dict, values: np.ndarray, start_value: float, jump_rtol: float,
     return omega, float(values[k_lo] - values[k_hi + 1]), 0.5 * (b - a)
 
 
-def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str = "dynamic_load",
-                 config: SweepConfig | None = None, **jump_options) -> xr.Dataset | xr.DataTree:
+def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, replicas: int = 1, seed: int = 0,
+                 var: str = "dynamic_load", config: SweepConfig | None = None,
+                 **jump_options) -> xr.Dataset | xr.DataTree:
     """The jumps of :func:`find_jumps`, with their speeds resolved to ``resolution``.
 
     For every jump ``find_jumps`` finds (each grid point, region and direction), the
@@ -185,6 +199,14 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
         groups' jumps in one batch, each member's windows by its own step rule).
     resolution : float or str
         The fine speed step (rad/s, or a string with units: ``"1 rad/s"``, ``"10 rpm"``).
+    replicas : int
+        Continuations per jump (default 1: from the stored state alone). Replica 0
+        starts from the stored state, replica ``k > 0`` from it with x1, y1, x2, y2
+        moved by uniform draws within ``+-1e-4 delta0`` and their velocities within
+        ``+-1e-4 delta0 omega1`` (:data:`~dualrotor_jax._analysis.ensemble.PERTURBATION`).
+    seed : int
+        Seed of the draws (``numpy.random.default_rng((seed, member, region,
+        direction))``: a jump's replicas do not depend on the other jumps refined).
     var : str
         The dynamic variable whose jumps are refined (default ``"dynamic_load"``, N).
     config : SweepConfig, optional
@@ -201,9 +223,16 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
         fine interval a jump lies in (half the coarse one where the fine sequence
         showed no abrupt step, which keeps the coarse values; a ``UserWarning`` says
         how many). ``bistable_lo`` / ``bistable_hi`` stay on the coarse grid. The
-        attr ``jump_refinement`` (JSON) records the resolution and the counts.
+        attr ``jump_refinement`` (JSON) records the resolution and the counts (and
+        the replicas, seed and perturbation). With ``replicas > 1`` these variables
+        have a ``replica`` dim, and ``<name>_q05``, ``<name>_median``, ``<name>_q95``
+        (the 5-95 % interval over the replicas) come with each of the five refined
+        ones; ``omega_up_deterministic`` / ``omega_down_deterministic`` say where
+        every replica's jump lies within one fine step of every other's.
     """
     resolution = _resolution(resolution)
+    replicas = check_count("replicas", replicas, where="refine_jumps")
+    seed = check_seed(seed, where="refine_jumps")
     if isinstance(ds, xr.DataTree):
         nodes = {n.name: n.to_dataset() for n in ds.children.values()}
     else:
@@ -212,9 +241,22 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
         _check_input(node, var)
     plans = {name: _plan(node, resolution, var, config, jump_options) for name, node in nodes.items()}
     jobs = [(name, job) for name, plan in plans.items() for job in plan["jobs"]]
-    outs = _run_jobs(jobs, plans, var) if jobs else []
-    results = {name: _apply(plans[name], [(j, o) for (n, j), o in zip(jobs, outs) if n == name], resolution, var)
-               for name in nodes}
+    if jobs:
+        check_memory(len(jobs) * replicas, max(j["speeds"].size for _, j in jobs), where="refine_jumps")
+    outs = _run_jobs(jobs, plans, var, replicas, seed) if jobs else []
+    ensemble = {"replicas": replicas, "seed": seed, "perturbation_of_delta0": PERTURBATION}
+    results, unresolved = {}, 0
+    for name in nodes:
+        done = [(j, o) for (n, j), o in zip(jobs, outs) if n == name]
+        applied = [_apply(plans[name], [(j, o[r]) for j, o in done], resolution, var, ensemble) for r in range(replicas)]
+        unresolved += sum(u for _, u in applied)
+        results[name] = applied[0][0] if replicas == 1 else _replicated([a for a, _ in applied], resolution)
+        record = json.loads(results[name].attrs["jump_refinement"])
+        record["unresolved"] = sum(u for _, u in applied)  # over every replica
+        results[name].attrs["jump_refinement"] = json.dumps(record)
+    if unresolved:
+        warnings.warn(f"refine_jumps: {unresolved} of {len(jobs) * replicas} jump continuation(s) showed no abrupt "
+                      "step at the fine resolution (or failed); their coarse values are kept.", UserWarning, stacklevel=2)
     for name, node in nodes.items():
         plan = plans[name]
         _check_windows(node, stack_params(plan["members"]), var, plan["curves"].grid_dims, plan["config"],
@@ -224,6 +266,30 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, var: str
     tree = xr.DataTree.from_dict({f"/{name}": r for name, r in results.items()})
     tree.attrs.update(ds.attrs)
     return tree
+
+
+def _replicated(per: list[xr.Dataset], resolution: float) -> xr.Dataset:
+    """One dataset of the replicas' results: the refined variables along ``replica``,
+    their 5-95 % interval and median, and where each jump is deterministic."""
+    res = per[0].copy()
+    replica = xr.DataArray(np.arange(len(per)), dims="replica", attrs={"long_name": "replica of the jump continuation"})
+    for name in REPLICATED:
+        res[name] = xr.concat([p[name] for p in per], dim=replica).transpose(..., "replica")
+    for name in SUMMARISED:
+        da = res[name]
+        for label, values in zip(("q05", "median", "q95"), replica_interval(da.values, axis=-1)):
+            what = {"median": "median"}.get(label, f"{label[1:]} % quantile")
+            res[f"{name}_{label}"] = da.isel(replica=0, drop=True).copy(data=values)
+            res[f"{name}_{label}"].attrs = {**da.attrs, "long_name": f"{what} over the replicas of {name}"}
+    for name in ("omega_up", "omega_down"):
+        values = res[name].values
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN: no jump
+            spread = np.nanmax(values, axis=-1) - np.nanmin(values, axis=-1)
+        res[f"{name}_deterministic"] = res[f"{name}_median"].copy(data=spread <= resolution * (1 + 1e-9))
+        res[f"{name}_deterministic"].attrs = {
+            "long_name": f"every replica's {name} within one fine step ({resolution:g} rad/s) of every other's"}
+    return res
 
 
 def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> dict:
@@ -254,18 +320,24 @@ def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> 
             "jump_speed": jump_speed}
 
 
-def _run_jobs(jobs: list, plans: dict, var: str) -> list[dict]:
-    """Every job of every dataset in one batch through one compiled program."""
+def _run_jobs(jobs: list, plans: dict, var: str, replicas: int, seed: int) -> list[list[dict]]:
+    """Every replica of every job of every dataset in one batch (replicas of a job side
+    by side); per job, its replicas' outputs."""
     members = [plans[n]["members"][j["member"]] for n, j in jobs]
-    params = stack_params(members)
     config = next(iter(plans.values()))["config"]
-    out = continue_branches(params, _schedules([j for _, j in jobs], members, config),
-                            np.stack([j["state"] for _, j in jobs]), config)
-    return [{"status": out["status"][i], var: out[var][i]} for i in range(len(jobs))]
+    schedules = _schedules([j for _, j in jobs], members, config)
+    starts = [perturbed_starts(j["state"], float(m.bearing.delta0), j["s0"], replicas,
+                               (seed, j["member"], j["region"], j["direction"])) for (_, j), m in zip(jobs, members)]
+    rows = np.repeat(np.arange(len(jobs)), replicas)
+    params = stack_params([members[i] for i in rows])
+    out = run_branches(params, {k: v[rows] for k, v in schedules.items()}, np.concatenate(starts), config)
+    return [[{"status": out["status"][i * replicas + r], var: out[var][i * replicas + r]} for r in range(replicas)]
+            for i in range(len(jobs))]
 
 
-def _apply(plan: dict, done: list, resolution: float, var: str) -> xr.Dataset:
-    """The coarse result with the jumps the fine runs located."""
+def _apply(plan: dict, done: list, resolution: float, var: str, ensemble: dict) -> tuple[xr.Dataset, int]:
+    """The coarse result with the jumps the fine runs located, and how many showed no
+    abrupt step."""
     coarse = plan["coarse"]
     res = coarse.copy(deep=True)
     for k, long_name in _UNCERTAINTY.items():
@@ -289,11 +361,8 @@ def _apply(plan: dict, done: list, resolution: float, var: str) -> xr.Dataset:
     res["bistable_width"].values[...] = res["omega_up"].values - res["omega_down"].values
     res["bistable_width_uncertainty"].values[...] = (res["omega_up_uncertainty"].values
                                                      + res["omega_down_uncertainty"].values)
-    if unresolved:
-        warnings.warn(f"refine_jumps: {unresolved} of {len(done)} jump(s) showed no abrupt step at the fine "
-                      "resolution (or failed); their coarse values are kept.", UserWarning, stacklevel=3)
     res.attrs["jump_refinement"] = json.dumps(
         {"resolution_rad_s": resolution, "var": var, "jumps": len(done), "unresolved": unresolved,
-         "solver": plan["config"].to_dict()}
+         "solver": plan["config"].to_dict(), **ensemble}
     )
-    return res
+    return res, unresolved

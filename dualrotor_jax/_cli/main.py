@@ -38,6 +38,7 @@ import numpy as np
 import xarray as xr
 
 from .._analysis.jump_report import format_jump_frame, jump_frame
+from .._analysis.ensemble import replicated_jump_lines
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
 from .._engine.batched import default_threads
@@ -100,11 +101,23 @@ def _resolution_arg(text: str):
         return text
 
 
-def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
-    """The jump table of a result's dynamic load, refined where ``resolution`` is given."""
+def _replicas(value) -> int:
+    """``--replicas N``: a whole number >= 1 (default 1)."""
+    if value is not None and value < 1:
+        raise CLIError(f"--replicas {value}: expected a whole number >= 1.")
+    return 1 if value is None else value
+
+
+def _jump_lines(head: str, ds, resolution: float | None, replicas: int = 1) -> list[str]:
+    """The jump table of a result's dynamic load, refined where ``resolution`` is given
+    (over ``replicas`` perturbed continuations: medians and 5-95 % intervals)."""
     if resolution is None:
         lines = [f"{head}jumps of the dynamic load:"]
         jumps = find_jumps(ds, "dynamic_load")
+    elif replicas > 1:
+        lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s over {replicas} replicas "
+                 "(median [5 %, 95 %]):"]
+        return lines + ["  " + line for line in replicated_jump_lines(refine_jumps(ds, resolution, replicas=replicas))]
     else:
         lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s (+- the uncertainty columns):"]
         jumps = refine_jumps(ds, resolution)
@@ -112,7 +125,7 @@ def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
     return lines + ["  " + line for line in table.splitlines()]
 
 
-def _summary_lines(result, resolution: float | None = None) -> list[str]:
+def _summary_lines(result, resolution: float | None = None, replicas: int = 1) -> list[str]:
     """A compact description of a result: dims, grid, failures, jumps (refined to
     ``resolution`` rad/s where given)."""
 
@@ -154,7 +167,7 @@ def _summary_lines(result, resolution: float | None = None) -> list[str]:
             else:
                 lines.append(f"{head}status: all points ok")
         if "dynamic_load" in ds:
-            lines.extend(_jump_lines(head, ds, resolution))
+            lines.extend(_jump_lines(head, ds, resolution, replicas))
     return lines
 
 
@@ -171,6 +184,8 @@ def _cmd_run(args) -> int:
         _check_plot_folder(args.plot)
     if args.refine_jumps is not None:
         study = study.replace(jump_resolution=args.refine_jumps)
+    if args.replicas is not None:
+        study = study.replace(jump_replicas=args.replicas)
     # also checks steps per window and phases: refusals come here
     estimate = runtime_estimate(study, threads=args.workers or args.threads or default_threads())
     if estimate.seconds >= LONG_RUN_S:
@@ -190,7 +205,7 @@ def _cmd_run(args) -> int:
         if executor is not None:
             executor.close()
     print(f"wrote {out}")
-    for line in [] if args.quiet else _summary_lines(result, study.jump_resolution):
+    for line in [] if args.quiet else _summary_lines(result, study.jump_resolution, study.jump_replicas):
         print(line)
     if args.plot:
         for p in plot_result(result, list(study.plot_vars), args.plot, stem=figure_stem(result, study.name)):
@@ -209,7 +224,8 @@ def _has_failures(result) -> bool:
 def _cmd_info(args) -> int:
     result = load(args.file)
     resolution = None if args.refine_jumps is None else check_jump_resolution(args.refine_jumps)
-    for line in _summary_lines(result, resolution):
+    replicas = _replicas(args.replicas)
+    for line in _summary_lines(result, resolution, replicas):
         print(line)
     return 0
 
@@ -243,6 +259,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
     run.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s (e.g. 1, or '1 rad/s'; "
                      "dualrotor_jax.refine_jumps); overrides the study's [jumps] resolution")
+    run.add_argument("--replicas", metavar="N", type=int, help="refine each jump N times from perturbed states: medians "
+                     "and 5-95 %% intervals; overrides the study's [jumps] replicas")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--threads", type=int, metavar="N", help="threads integrating in this process, one chunk each, or a chunk's members split over them (default: every core it may use)")
     where = run.add_mutually_exclusive_group()
@@ -253,6 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
     info = sub.add_parser("info", help="describe a result file: dims, grid, failures, jumps")
     info.add_argument("file")
     info.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s from the file's stored end states")
+    info.add_argument("--replicas", metavar="N", type=int, help="with --refine-jumps: N perturbed continuations per jump")
     info.set_defaults(func=_cmd_info)
 
     plot = sub.add_parser("plot", help="plot variables of a result file")

@@ -76,6 +76,10 @@ class StudyDefinition:
         The speed step (rad/s) ``dualrotor run`` refines the jumps to
         (:func:`~dualrotor_jax.refine_jumps`; ``[jumps] resolution``); None: no refinement.
         Not part of the dynamics (nor of the digest).
+    jump_replicas : int
+        Continuations per jump of that refinement (``[jumps] replicas``; default 1),
+        each from the stored state perturbed (:func:`~dualrotor_jax.refine_jumps`).
+        Not part of the digest.
     source : str
         The file it came from, if any (not part of the record).
     """
@@ -92,6 +96,7 @@ class StudyDefinition:
     description: str = ""
     plot_vars: tuple = ()
     jump_resolution: float | None = None
+    jump_replicas: int = 1
     source: str = ""
 
     # -- views of the definition -----------------------------------------------------
@@ -119,6 +124,7 @@ class StudyDefinition:
             "thermal_method": self.thermal_method,
             "plot_vars": list(self.plot_vars),
             **({} if self.jump_resolution is None else {"jump_resolution_rad_s": self.jump_resolution}),
+            **({} if self.jump_replicas == 1 else {"jump_replicas": self.jump_replicas}),
         }
 
     to_dict = to_record
@@ -139,13 +145,14 @@ class StudyDefinition:
             description=r.get("description", ""),
             plot_vars=r.get("plot_vars", ()),
             jump_resolution=r.get("jump_resolution_rad_s"),
+            jump_replicas=r.get("jump_replicas", 1),
         )
 
     def digest(self) -> str:
         """Hash of everything that determines the result, and the package version
         (a checkpoint is resumed only into the study it was written for)."""
         payload = {k: v for k, v in self.to_record().items()
-                   if k not in ("name", "plot_vars", "jump_resolution_rad_s")}
+                   if k not in ("name", "plot_vars", "jump_resolution_rad_s", "jump_replicas")}
         payload["base_parameters"] = {k: e["value"] for k, e in self.base.to_dict().items()}
         payload["version"] = __version__
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
@@ -157,7 +164,7 @@ class StudyDefinition:
             "grid": self.grid, "speeds": self.speeds, "overrides": self.overrides, "mode": self.mode,
             "config": self.config, "chunk_size": self.chunk_size, "thermal_method": self.thermal_method,
             "name": self.name, "description": self.description, "plot_vars": self.plot_vars, "source": self.source,
-            "jump_resolution": self.jump_resolution,
+            "jump_resolution": self.jump_resolution, "jump_replicas": self.jump_replicas,
         }
         if "params" in changes:
             parts.pop("overrides")
@@ -263,6 +270,7 @@ def define_study(
     source: str = "",
     allow_out_of_bounds: bool = False,
     jump_resolution=None,
+    jump_replicas: int = 1,
 ) -> StudyDefinition:
     """Validate a study's parts into a :class:`StudyDefinition` (the one place a study
     is validated). ``params`` (a base set) or ``overrides`` (of the defaults, by
@@ -285,6 +293,7 @@ def define_study(
             raise InputError(f"{label}: expected a string, got {text!r}.")
     plot_vars = check_plot_vars(plot_vars)
     jump_resolution = check_jump_resolution(jump_resolution)
+    jump_replicas = _check_int("jump_replicas", jump_replicas, 1)
     speeds = check_speeds(speeds)
     base, recorded = _check_base(params, {} if overrides is None else overrides, allow_out_of_bounds)
     axes = tuple(build_axes(grid))
@@ -294,5 +303,5 @@ def define_study(
     return StudyDefinition(
         name=name, mode=mode, axes=axes, speeds=speeds, base=base, overrides=recorded, config=config,
         chunk_size=chunk_size, thermal_method=thermal_method, description=description,
-        plot_vars=plot_vars, jump_resolution=jump_resolution, source=str(source),
+        plot_vars=plot_vars, jump_resolution=jump_resolution, jump_replicas=jump_replicas, source=str(source),
     )

@@ -21,6 +21,7 @@
     vars = ["dynamic_load", "T_r"]
     [jumps]                     # optional: `dualrotor run` refines the jump speeds
     resolution = "1 rad/s"      # (dualrotor_jax.refine_jumps)
+    replicas = 32               # optional: perturbed continuations per jump (default 1)
 
 Files are parsed with :mod:`tomllib` only (no code is ever evaluated). Every
 problem is reported as one :class:`StudyFileError` line naming the file, the
@@ -57,7 +58,7 @@ _SECTIONS = {
     "params": None,
     "solver": {"steps_per_period", "max_dt", "settle_time", "record_revolutions", "amplitude_bound", "orders"},
     "plot": {"vars"},
-    "jumps": {"resolution"},
+    "jumps": {"resolution", "replicas"},
 }
 _SOLVER_UNITS = {"max_dt": "s", "settle_time": "s", "amplitude_bound": "m"}
 _SOLVER_INTS = {"steps_per_period", "record_revolutions"}
@@ -211,10 +212,13 @@ def parse_study(raw: dict, path: str = "<study>") -> StudyDefinition:
         raise _err(path, "[plot] vars", f"expected a list of variable names, got {plot_vars!r}.")
     _within(path, "[plot] vars", check_plot_vars, plot_vars)
     resolution = _within(path, "[jumps] resolution", check_jump_resolution, raw.get("jumps", {}).get("resolution"))
+    replicas = raw.get("jumps", {}).get("replicas", 1)
+    if isinstance(replicas, bool) or not isinstance(replicas, int) or replicas < 1:
+        raise _err(path, "[jumps] replicas", f"expected a whole number >= 1, got {replicas!r}.")
     try:  # every grid value must also be a valid parameter value about this base
         return define_study(
             grid, speeds, overrides=overrides, config=config, plot_vars=tuple(plot_vars), source=str(path),
-            jump_resolution=resolution, **options,
+            jump_resolution=resolution, jump_replicas=replicas, **options,
         )
     except GridPointError as exc:
         raise _err(path, f"[grid] {exc.key}", str(exc)) from None
