@@ -49,6 +49,7 @@ from ._analysis.campbell import campbell as campbell
 from ._analysis.campbell import critical_speeds as critical_speeds
 from ._analysis.jump_report import jump_frame as jump_frame
 from ._study.run import run_study as run_study
+from ._study.basin import basin_stability as basin_stability
 from ._study.definition import StudyDefinition as StudyDefinition
 from ._study.definition import define_study as define_study
 from ._study.study_file import read_study as read_study

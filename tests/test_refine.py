@@ -303,12 +303,16 @@ def test_refuses_bad_replica_counts_before_compiling(short_sweep, bad):
         dj.refine_jumps(short_sweep, 2.0, replicas=bad)
 
 
-def test_study_file_jump_replicas(tmp_path):
+@pytest.mark.parametrize("replicas, expected", [("8", 8), (None, 1), ("0", None), ("2.5", None), ("true", None)])
+def test_study_file_jump_replicas(tmp_path, replicas, expected):
+    """``[jumps] replicas``: a whole number >= 1 (default 1), kept in the study's record."""
     f = tmp_path / "s.toml"
-    f.write_text('[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = 1\nreplicas = 8\n')
+    f.write_text("[speeds]\nvalues = [600, 610]\n[jumps]\nresolution = 1\n"
+                 + ("" if replicas is None else f"replicas = {replicas}\n"))
+    if expected is None:
+        with pytest.raises(dj.InputError, match=r"\[jumps\] replicas"):
+            dj.read_study(f)
+        return
     study = dj.read_study(f)
-    assert study.jump_replicas == 8
-    assert dj.StudyDefinition.from_record(study.to_record()).jump_replicas == 8
-    f.write_text('[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = 1\nreplicas = 0\n')
-    with pytest.raises(dj.InputError, match=r"\[jumps\] replicas"):
-        dj.read_study(f)
+    assert study.jump_replicas == expected
+    assert dj.StudyDefinition.from_record(study.to_record()).jump_replicas == expected

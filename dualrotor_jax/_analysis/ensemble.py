@@ -125,6 +125,7 @@ def wilson_interval(successes, trials, z: float = Z95) -> tuple[np.ndarray, np.n
         centre = (p + z * z / (2 * n)) / denom
         half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
     lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+    lo, hi = np.where(k == 0, 0.0, lo), np.where(k == n, 1.0, hi)  # exact at the ends, not by rounding
     return np.where(n > 0, lo, np.nan), np.where(n > 0, hi, np.nan)
 
 

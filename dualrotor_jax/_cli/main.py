@@ -10,6 +10,7 @@
     dualrotor campbell [STUDY.toml] [--param NAME=VALUE ...] [--bearing open|static|VALUE] --plot DIR
     dualrotor export OUT.h5 --csv OUT.csv
     dualrotor point --speed 675 --branch up [--plot DIR] [-o OUT.h5]
+    dualrotor basin [STUDY.toml] [--speeds START:STOP:STEP] [--samples N] [--seed S] [-o OUT.h5] [--plot DIR]
 
 ``python -m dualrotor_jax`` with no arguments runs the default study (the default
 run-up / run-down) into ``defaults.h5``. Every input problem is reported as one
@@ -53,6 +54,7 @@ from .._study.size import runtime_estimate
 from .._study.definition import check_jump_resolution
 from .._study.study_file import default_study, read_study
 from .._version import __version__
+from .basin import add_parser as add_basin_parser
 from .campbell import add_parser as add_campbell_parser
 from .errors import report_error
 from .maps import add_map_arguments, plot_maps
@@ -285,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.set_defaults(func=_cmd_plot)
 
     add_point_parser(sub)
+    add_basin_parser(sub)
     add_campbell_parser(sub)
     add_export_parser(sub)
     for command in sub.choices.values():
