@@ -120,3 +120,55 @@ def test_temperatures_ordered_and_jump_with_the_load(paper):
     # run-down's are masked at 20 rad/s steps by T_r's own rise with speed
     np.testing.assert_array_equal(jT.omega_up.values, jF.omega_up.values)
     assert np.all(jT.jump_up.values > 1.0)
+
+
+# -- verdicts with their spread (studies/paper_findings.py) ------------------------------
+def _paper_findings():
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "studies" / "paper_findings.py"
+    spec = importlib.util.spec_from_file_location("paper_findings", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("lo, mid, hi, sign, verdict", [
+    ([0, 10, 20], [1, 11, 21], [2, 12, 22], +1, "yes"),  # ends disjoint, every step the right way
+    ([0, 1, 2], [2, 3, 4], [4, 5, 6], +1, "no (within the spread)"),  # the ends' intervals overlap
+    ([0, 10, 20], [1, 11, 21], [2, 12, 22], -1, "no (against)"),
+    ([0, 20, 10, 30], [1, 21, 11, 31], [2, 22, 12, 32], +1, "no (against)"),  # a step back beyond the spread
+    ([0, 9, 8, 30], [1, 10, 9, 31], [2, 11, 10, 32], +1, "yes"),  # a step back within the spread
+    ([0, np.nan], [1, np.nan], [2, np.nan], +1, "n/a"),
+])
+def test_a_trend_is_judged_by_the_ends_intervals(lo, mid, hi, sign, verdict):
+    assert _paper_findings().trend(lo, mid, hi, sign) == verdict
+
+
+def test_replica_intervals_are_quantiles_widened_by_the_fine_step():
+    import xarray as xr
+
+    pf = _paper_findings()
+    values = np.arange(1.0, 21.0)  # 20 replicas of one jump speed
+    j = xr.Dataset({"omega_up": (("Nb", "replica"), values[None]),
+                    "omega_up_uncertainty": (("Nb", "replica"), np.full((1, 20), 0.5))})
+    lo, mid, hi = pf.intervals(j, "omega_up")
+    assert mid[0] == 10.5 and lo[0] == pytest.approx(np.quantile(values, 0.05) - 0.5)
+    assert hi[0] == pytest.approx(np.quantile(values, 0.95) + 0.5)
+    single = xr.Dataset({"omega_up": ("Nb", [7.0]), "omega_up_uncertainty": ("Nb", [0.5])})
+    assert [float(x[0]) for x in pf.intervals(single, "omega_up")] == [6.5, 7.0, 7.5]
+
+
+def test_the_page_says_which_findings_are_real():
+    pf = _paper_findings()
+    rows = [{"finding": "Kb ↑ narrows the intervals (Fig. 16)", "engine": "…", "holds": "A frequency yes, interval yes"},
+            {"finding": "Nb ↑ narrows the intervals (Fig. 17)", "engine": "…",
+             "holds": "A frequency yes, interval no (within the spread)"},
+            {"finding": "e1 acts on region B only", "engine": "…", "holds": "frequency yes; A still: no (A moves 5.0)"}]
+    text = pf.page(rows, [4, 32, None], None, {"jump refinement": "1 rad/s, 32 replica(s), seed 0"})
+    real = next(line for line in text.splitlines() if line.startswith("- **real**"))
+    spread = next(line for line in text.splitlines() if line.startswith("- **within the spread**"))
+    against = next(line for line in text.splitlines() if line.startswith("- **against**"))
+    assert "Kb" in real and "Nb" in spread and "e1" in against
+    assert "| 32 |" in text and "32 replica(s)" in text
