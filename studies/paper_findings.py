@@ -75,7 +75,7 @@ def intervals(j, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return mid - u, mid, mid + u
 
 
-def trend(lo, mid, hi, sign: int) -> str:
+def spread_trend(lo, mid, hi, sign: int) -> str:
     """"yes", "no (within the spread)", "no (against)" or "n/a" for a trend of ``sign``
     (+1 rising, -1 falling) of values with intervals ``[lo, hi]`` about ``mid``."""
     lo, mid, hi = (np.asarray(x, float) for x in (lo, mid, hi))
@@ -91,6 +91,21 @@ def trend(lo, mid, hi, sign: int) -> str:
     if against:
         return "no (against)"
     return "yes" if beyond(0, -1) else "no (within the spread)"
+
+
+def trend(values, uncertainties, sign: int) -> str:
+    """The rule for values +- uncertainties (one refinement, as the calibration scores
+    it): :func:`spread_trend` with the intervals ``value +- uncertainty``, its "yes"
+    told "weakly" where the end-to-end change is at most twice the ends'
+    uncertainties, and every other verdict "no" (or "n/a")."""
+    v = np.asarray(values, float)
+    u = np.nan_to_num(np.asarray(uncertainties, float))
+    verdict = spread_trend(v - u, v, v + u, sign)
+    if verdict != "yes":
+        return verdict if verdict == "n/a" else "no"
+    ok = np.isfinite(v)
+    v, u = v[ok], u[ok]
+    return "weakly" if sign * (v[-1] - v[0]) <= 2 * (u[0] + u[-1]) else "yes"
 
 
 def _series(refined, axis: str, region: str, name: str):
@@ -127,7 +142,7 @@ def parameter_row(refined, axis: str) -> dict:
         w_text, w = _row(r, axis, region, "omega_up", 1)
         b_text, b = _row(r, axis, region, "bistable_width", 1)
         parts.append(f"{region}: ω_up {w_text}, width {b_text}")
-        verdict.append(f"{region} frequency {trend(*w, sign)}, interval {trend(*b, -sign)}")
+        verdict.append(f"{region} frequency {spread_trend(*w, sign)}, interval {spread_trend(*b, -sign)}")
     what = "widens the intervals and lowers the jump frequencies; no jumps at 3 µm" if axis == "delta0" else \
         "raises the jump frequencies and narrows the intervals"
     return {"finding": f"{axis} ↑ {what} (Fig. {fig})", "engine": f"{'; '.join(parts)} rad/s for {axis} = {x} {unit}".strip(),
@@ -160,7 +175,7 @@ def _unbalance_row(refined, axis, region, other, fig) -> dict:
     x = ", ".join(f"{v * 1e6:g}" for v in r[axis].values)
     return {"finding": f"{axis} acts on region {region} only; {axis} ↑: jump frequency ↑, amplitude ↑, interval narrower (Fig. {fig})",
             "engine": f"{region}: ω_up {w_text} rad/s, ΔF_b {a_text} N, width {b_text} rad/s; {other}'s ω_up {o_text} for {axis} = {x} µm",
-            "holds": f"frequency {trend(*w, +1)}, amplitude {trend(*a, +1)}, narrower {trend(*b, -1)}; "
+            "holds": f"frequency {spread_trend(*w, +1)}, amplitude {spread_trend(*a, +1)}, narrower {spread_trend(*b, -1)}; "
                      f"{other} still: {'yes' if _span(o[1]) < 0.2 * _span(w[1]) else 'no'} "
                      f"({other} moves {_span(o[1]):.1f}, {region} {_span(w[1]):.1f} rad/s)"}
 
@@ -189,7 +204,7 @@ def findings(tree, refined) -> list[dict]:
     rows.append({"finding": "λ ↑ raises T and lowers ω_A; ω_B/ω_A ≈ λ (Fig. 12)",
                  "engine": f"mean T_r {', '.join(f'{t:.0f}' for t in t_mean)} °C; ω_A,up {text}; ω_B/ω_A {ratio} "
                            f"for λ = {', '.join(f'{v:g}' for v in lam.lam.values)}",
-                 "holds": f"T {trend(t_mean, t_mean, t_mean, +1)}; ω_A {trend(*wa, -1)}"})
+                 "holds": f"T {spread_trend(t_mean, t_mean, t_mean, +1)}; ω_A {spread_trend(*wa, -1)}"})
     for axis, region, other, fig in (("e1", "B", "A", 13), ("e2", "A", "B", 14)):
         rows.append(_unbalance_row(refined, axis, region, other, fig))
     for axis in ("delta0", "Kb", "Nb"):

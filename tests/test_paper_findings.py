@@ -143,7 +143,7 @@ def _paper_findings():
     ([0, np.nan], [1, np.nan], [2, np.nan], +1, "n/a"),
 ])
 def test_a_trend_is_judged_by_the_ends_intervals(lo, mid, hi, sign, verdict):
-    assert _paper_findings().trend(lo, mid, hi, sign) == verdict
+    assert _paper_findings().spread_trend(lo, mid, hi, sign) == verdict
 
 
 def test_replica_intervals_are_quantiles_widened_by_the_fine_step():
