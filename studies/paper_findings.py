@@ -302,10 +302,18 @@ def _refine(tree, args):
     return refined_tree
 
 
+def _speed_arg(text: str):
+    """A bare number is rad/s; a string carries its unit."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("result", help="the paper study's result file (dualrotor run studies/paper.toml)")
-    parser.add_argument("--resolution", default="1 rad/s")
+    parser.add_argument("--resolution", default="1 rad/s", type=_speed_arg, help="fine step (rad/s, or with a unit)")
     parser.add_argument("--replicas", type=int, default=32, help="continuations per jump (default 32)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--basin-samples", type=int, default=64, help="start states per speed (0: no basin picture)")
@@ -327,7 +335,7 @@ def main(argv=None) -> int:
                          f"{speeds[0]:g}-{speeds[-1]:g} rad/s in {speeds.size} speeds",
                 "solver": f"settle {config.settle_time:g} s, record {config.record_revolutions} revolutions, "
                           f"{config.steps_per_period} steps per period",
-                "jump refinement": f"{args.resolution}, {replicas} replica(s), seed {args.seed}",
+                "jump refinement": f"{dj.angular_speed(args.resolution):g} rad/s, {replicas} replica(s), seed {args.seed}",
                 "basin stability": f"{args.basin_samples} samples per speed, seed {args.seed}" if basin is not None else "not run"}
     text = page(rows, needed, basin, settings)
     pathlib.Path(args.page).write_text(text)

@@ -316,3 +316,24 @@ def test_study_file_jump_replicas(tmp_path, replicas, expected):
     study = dj.read_study(f)
     assert study.jump_replicas == expected
     assert dj.StudyDefinition.from_record(study.to_record()).jump_replicas == expected
+
+
+def test_a_replica_is_bitwise_its_continuation_run_alone(short_sweep, replicated):
+    """Replica 2 of the run-down jump, continued alone from its perturbed start (a
+    batch of one) and located by the same rule: the ensemble's value, bitwise."""
+    import json
+
+    from dualrotor_jax._analysis import refine
+    from dualrotor_jax._analysis.ensemble import perturbed_starts, run_branches
+
+    plan = refine._plan(short_sweep, 2.0, "dynamic_load", None, {})
+    job = next(j for j in plan["jobs"] if j["direction"] == 1)
+    member = plan["members"][job["member"]]
+    start = perturbed_starts(job["state"], float(member.bearing.delta0), job["s0"], 3,
+                             (7, job["member"], job["region"], job["direction"]))[2]
+    out = run_branches(dj.stack_params([member]), refine._schedules([job], [member], plan["config"]),
+                       start[None], plan["config"], threads=1)
+    threshold = json.loads(plan["coarse"].attrs["jump_detection"])
+    omega = refine._locate(job, out["dynamic_load"][0], job["v0"], threshold["jump_rtol"], threshold["atol_used"],
+                           "midpoint")[0]
+    assert omega == float(replicated.omega_down.isel(region=job["region"], replica=2))
