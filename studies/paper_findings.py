@@ -64,7 +64,9 @@ def intervals(j, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     unc = j[_UNCERTAINTY[name]] if name in _UNCERTAINTY else None
     if "replica" in da.dims:
         values = da.transpose(..., "replica").values
-        u = np.zeros(values.shape[:-1]) if unc is None else np.nanmedian(unc.transpose(..., "replica").values, -1)
+        with warnings.catch_warnings():  # a jump absent at a grid value: NaN in every replica
+            warnings.simplefilter("ignore", RuntimeWarning)
+            u = np.zeros(values.shape[:-1]) if unc is None else np.nanmedian(unc.transpose(..., "replica").values, -1)
         lo, mid, hi = np.full((3,) + values.shape[:-1], np.nan)
         some = np.any(np.isfinite(values), axis=-1)
         if np.any(some):

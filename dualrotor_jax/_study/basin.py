@@ -121,7 +121,9 @@ def basin_stability(params, speeds, samples: int | None = None, seed: int = 0, i
     params : Params, list of Params or StudyDefinition
         One set, a batch (a ``member`` dim) or a product study grid (its axes as dims).
     speeds : array-like (rad/s)
-        LP speeds, strictly increasing; the reference run-up / run-down sweep visits them.
+        LP speeds, strictly increasing; the reference run-up / run-down sweep visits them,
+        so they must be close enough (a sweep's 10 rad/s) for it to follow each branch
+        into a bistable interval: a sweep that steps over a resonance finds one branch.
     samples : int, optional
         Start states per speed and grid point (default :data:`DEFAULT_SAMPLES`, or the
         number of ``initial_states``).
