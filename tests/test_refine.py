@@ -268,9 +268,10 @@ def test_an_ensemble_carries_its_interval_seed_and_size(replicated):
         values = replicated[name].values
         lo, med, hi = (replicated[f"{name}_{q}"].values for q in ("q05", "median", "q95"))
         found = ~np.all(np.isnan(values), axis=-1)
-        assert np.all(np.nanmin(values, -1)[found] <= lo[found]) and np.all(lo[found] <= med[found])
-        assert np.all(med[found] <= hi[found]) and np.all(hi[found] <= np.nanmax(values, -1)[found])
-        np.testing.assert_array_equal(med[found], np.nanmedian(values, -1)[found])
+        values, lo, med, hi = values[found], lo[found], med[found], hi[found]
+        assert np.all(np.nanmin(values, -1) <= lo) and np.all(lo <= med)
+        assert np.all(med <= hi) and np.all(hi <= np.nanmax(values, -1))
+        np.testing.assert_array_equal(med, np.nanmedian(values, -1))
     for d in ("up", "down"):  # deterministic: every replica within one fine step
         v = replicated[f"omega_{d}"].values
         found = ~np.all(np.isnan(v), axis=-1)
