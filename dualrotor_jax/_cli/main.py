@@ -11,6 +11,7 @@
     dualrotor export OUT.h5 --csv OUT.csv
     dualrotor params [STUDY.toml] [--param NAME=VALUE ...] [--csv OUT.csv]
     dualrotor point --speed 675 --branch up [--plot DIR] [-o OUT.h5]
+    dualrotor basin [STUDY.toml] [--speeds START:STOP:STEP] [--samples N] [--seed S] [-o OUT.h5] [--plot DIR]
 
 ``python -m dualrotor_jax`` with no arguments runs the default study (the default
 run-up / run-down) into ``defaults.h5``. Every input problem is reported as one
@@ -40,6 +41,7 @@ import numpy as np
 import xarray as xr
 
 from .._analysis.jump_report import column_help, format_jump_frame, jump_frame
+from .._analysis.ensemble import replicated_jump_lines
 from .._analysis.jumps import find_jumps
 from .._analysis.refine import refine_jumps
 from .._engine.batched import default_threads
@@ -56,6 +58,7 @@ from .._study.size import runtime_estimate
 from .._study.definition import check_jump_resolution
 from .._study.study_file import default_study, read_study
 from .._version import __version__
+from .basin import add_parser as add_basin_parser
 from .campbell import add_parser as add_campbell_parser
 from .errors import report_error
 from .interrupt import begin, interrupted, say_once
@@ -108,11 +111,23 @@ def _resolution_arg(text: str):
         return text
 
 
-def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
-    """The jump table of a result's dynamic load, refined where ``resolution`` is given."""
+def _replicas(value) -> int:
+    """``--replicas N``: a whole number >= 1 (default 1)."""
+    if value is not None and value < 1:
+        raise CLIError(f"--replicas {value}: expected a whole number >= 1.")
+    return 1 if value is None else value
+
+
+def _jump_lines(head: str, ds, resolution: float | None, replicas: int = 1) -> list[str]:
+    """The jump table of a result's dynamic load, refined where ``resolution`` is given
+    (over ``replicas`` perturbed continuations: medians and 5-95 % intervals)."""
     if resolution is None:
         lines = [f"{head}jumps of the dynamic load (columns: dualrotor info --help):"]
         jumps = find_jumps(ds, "dynamic_load")
+    elif replicas > 1:
+        lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s over {replicas} replicas "
+                 "(median [5 %, 95 %]):"]
+        return lines + ["  " + line for line in replicated_jump_lines(refine_jumps(ds, resolution, replicas=replicas))]
     else:
         lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s (+- the uncertainty columns):"]
         jumps = refine_jumps(ds, resolution)
@@ -120,7 +135,7 @@ def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
     return lines + ["  " + line for line in table.splitlines()]
 
 
-def _summary_lines(result, resolution: float | None = None) -> list[str]:
+def _summary_lines(result, resolution: float | None = None, replicas: int = 1) -> list[str]:
     """A compact description of a result: dims, grid, failures, jumps (refined to
     ``resolution`` rad/s where given)."""
 
@@ -163,7 +178,7 @@ def _summary_lines(result, resolution: float | None = None) -> list[str]:
             else:
                 lines.append(f"{head}status: all points ok")
         if "dynamic_load" in ds:
-            lines.extend(_jump_lines(head, ds, resolution))
+            lines.extend(_jump_lines(head, ds, resolution, replicas))
     return lines
 
 
@@ -209,6 +224,8 @@ def _cmd_run(args) -> int:
         study = study.replace(jump_resolution=args.refine_jumps)
     if study.jump_resolution is not None:  # before the study integrates
         check_refinement(study.jump_resolution, study.speeds)
+    if args.replicas is not None:
+        study = study.replace(jump_replicas=args.replicas)
     # also checks steps per window and phases: refusals come here
     estimate = runtime_estimate(study, threads=args.workers or args.threads or default_threads())
     if estimate.seconds >= LONG_RUN_S:
@@ -226,7 +243,7 @@ def _cmd_run(args) -> int:
         if executor is not None:
             executor.close()
     print(f"wrote {out}")
-    for line in [] if args.quiet else _summary_lines(result, study.jump_resolution):
+    for line in [] if args.quiet else _summary_lines(result, study.jump_resolution, study.jump_replicas):
         print(line)
     if args.plot:
         for p in plot_result(result, list(study.plot_vars), args.plot, stem=figure_stem(result, study.name)):
@@ -272,7 +289,8 @@ def _cmd_info(args) -> int:
     if args.no_verify:
         print("not verified (--no-verify): the data may be damaged or edited")
     kind = result_kind(result)
-    lines = _summary_lines(result, resolution) if kind in ("sweep", "study") else other_summary(result, kind)
+    replicas = _replicas(args.replicas)
+    lines = _summary_lines(result, resolution, replicas) if kind in ("sweep", "study") else other_summary(result, kind)
     for line in lines:
         print(line)
     return 0
@@ -313,6 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--strict", action="store_true", help="exit 1 if any point failed")
     run.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s (e.g. 1, or '1 rad/s'; "
                      "dualrotor_jax.refine_jumps); overrides the study's [jumps] resolution")
+    run.add_argument("--replicas", metavar="N", type=int, help="refine each jump N times from perturbed states: medians "
+                     "and 5-95 %% intervals; overrides the study's [jumps] replicas")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--threads", type=int, metavar="N", help="threads integrating in this process, one chunk each, or a chunk's members split over them (default: every core it may use)")
     where = run.add_mutually_exclusive_group()
@@ -325,6 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--refine-jumps", metavar="RES", type=_resolution_arg, help="refine the jump speeds to RES rad/s from the file's stored end states")
     info.add_argument("--no-verify", action="store_true",
                       help="describe a file whose SHA-256 digest is missing or does not match (to inspect it)")
+    info.add_argument("--replicas", metavar="N", type=int, help="with --refine-jumps: N perturbed continuations per jump")
     info.set_defaults(func=_cmd_info)
 
     plot = sub.add_parser("plot", help="plot variables of a result file")
@@ -338,6 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.set_defaults(func=_cmd_plot)
 
     add_point_parser(sub)
+    add_basin_parser(sub)
     add_campbell_parser(sub)
     add_export_parser(sub)
     add_params_parser(sub)
