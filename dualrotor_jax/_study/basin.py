@@ -28,9 +28,8 @@ from .._params.batch import as_batch, stack_params, take_members
 from .._params.errors import InputError
 from .._params.groups import Params
 from .._physics.rotor import N_STATE, gravity_equilibrium
-from .axes import axis_points
 from .definition import StudyDefinition
-from .plan import _member_params
+from .plan import plan_study
 from .sweep import sweep
 
 __all__ = ["basin_stability", "DEFAULT_BOX", "DEFAULT_SAMPLES"]
@@ -53,7 +52,8 @@ def _grid(params) -> tuple[list[Params], list[str], list[np.ndarray], list[dict]
         if params.mode != "product" or any(a.thermal_only for a in params.axes):
             raise InputError(f"{_WHERE}: a study grid must be a product of dynamic parameters "
                              f"(mode {params.mode!r}, axes {', '.join(a.name for a in params.axes)}).")
-        members = _member_params(params.base, axis_points(params.axes))
+        plan = plan_study(params)  # every grid point, validated once, in axis_points order
+        members = [take_members(plan.members, i) for i in plan.views[0].members]
         attrs = [{"units": a.meta.unit, "long_name": a.meta.description} for a in params.axes]
         return members, [a.name for a in params.axes], [np.asarray(a.values) for a in params.axes], attrs
     batch, batched = as_batch(params)
