@@ -17,12 +17,7 @@ import pathlib
 
 import numpy as np
 
-from .._analysis.campbell import campbell, critical_speeds
-from .._params.groups import default_params
 from .._params.units import to_unit
-from .._plot.campbell import plot_campbell
-from .._results.files import check_output_path, save
-from .._study.study_file import read_study
 from .errors import report_error
 from .point import _parse_value, parse_speeds
 
@@ -71,6 +66,9 @@ def _bearing(text: str):
 
 def _inputs(args):
     """``(params, speeds, bearing, name)`` from the parsed arguments."""
+    from .._params.groups import default_params
+    from .._study.study_file import read_study
+
     study = read_study(args.study) if args.study else None
     pairs = [item.partition("=") for item in args.param]
     bad = [a + s + b for a, s, b in pairs if not s or not a.strip()]
@@ -97,6 +95,10 @@ def critical_table(crit) -> str:
 
 def run_campbell(args) -> int:
     """Run the ``campbell`` subcommand from a parsed namespace; returns the exit status."""
+    from .._analysis.campbell import campbell, critical_speeds
+    from .._plot.campbell import plot_campbell
+    from .._results.files import check_output_path, save
+
     try:
         if args.output:
             check_output_path(args.output)

@@ -15,10 +15,12 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import pathlib
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from .._results.files import check_output_path, load
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["add_parser", "result_frame", "run_export"]
 
@@ -65,6 +67,7 @@ def _dataset_frame(ds: xr.Dataset):
 def result_frame(result):
     """A result (Dataset or DataTree of them) as one flat :class:`pandas.DataFrame`."""
     import pandas as pd
+    import xarray as xr
 
     if isinstance(result, xr.DataTree):
         frames = []

@@ -34,23 +34,7 @@ import pathlib
 import re
 import sys
 
-import numpy as np
-import xarray as xr
-
-from .._analysis.jump_report import format_jump_frame, jump_frame
-from .._analysis.jumps import find_jumps
-from .._analysis.refine import refine_jumps
-from .._engine.batched import default_threads
-from .._engine.cache import cache_opted_out, compilation_cache
-from .._engine.status import Status
-from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
-from .._results.files import check_output_path, load
-from .._study.executor import resolve_executor
-from .._study.output import check_not_an_input
-from .._study.size import runtime_estimate
-from .._study.definition import check_jump_resolution
-from .._study.study_file import default_study, read_study
 from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
 from .errors import report_error
@@ -102,6 +86,10 @@ def _resolution_arg(text: str):
 
 def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
     """The jump table of a result's dynamic load, refined where ``resolution`` is given."""
+    from .._analysis.jump_report import format_jump_frame, jump_frame
+    from .._analysis.jumps import find_jumps
+    from .._analysis.refine import refine_jumps
+
     if resolution is None:
         lines = [f"{head}jumps of the dynamic load:"]
         jumps = find_jumps(ds, "dynamic_load")
@@ -115,6 +103,10 @@ def _jump_lines(head: str, ds, resolution: float | None) -> list[str]:
 def _summary_lines(result, resolution: float | None = None) -> list[str]:
     """A compact description of a result: dims, grid, failures, jumps (refined to
     ``resolution`` rad/s where given)."""
+    import numpy as np
+    import xarray as xr
+
+    from .._engine.status import Status
 
     lines = []
     items = (
@@ -159,6 +151,13 @@ def _summary_lines(result, resolution: float | None = None) -> list[str]:
 
 
 def _cmd_run(args) -> int:
+    # The modules are imported where they are first needed, the engine and the plots
+    # after the study is checked: a refused study file answers before they load.
+    from .._results.files import check_output_path
+    from .._study.output import check_not_an_input
+    from .._study.size import runtime_estimate
+    from .._study.study_file import default_study, read_study
+
     study = read_study(args.study) if args.study else default_study()
     if args.speeds is not None:  # a quick look at a study on a few speeds
         study = study.replace(speeds=parse_speeds(args.speeds))
@@ -171,10 +170,13 @@ def _cmd_run(args) -> int:
         _check_plot_folder(args.plot)
     if args.refine_jumps is not None:
         study = study.replace(jump_resolution=args.refine_jumps)
+    from .._engine.batched import default_threads
     # also checks steps per window and phases: refusals come here
     estimate = runtime_estimate(study, threads=args.workers or args.threads or default_threads())
     if estimate.seconds >= LONG_RUN_S:
         _say(estimate.text())
+    from .._plot.sweep import figure_stem, plot_result
+    from .._study.executor import resolve_executor
     executor = None
     if args.workers is not None or args.scheduler is not None:
         executor = resolve_executor(workers=args.workers, scheduler=args.scheduler)
@@ -201,12 +203,18 @@ def _cmd_run(args) -> int:
 
 
 def _has_failures(result) -> bool:
+    import numpy as np
+    import xarray as xr
+
     if isinstance(result, xr.DataTree):
         return any(_has_failures(n.to_dataset()) for n in result.children.values())
     return "status" in result and bool(np.any(result.status.values != 0))
 
 
 def _cmd_info(args) -> int:
+    from .._results.files import load
+    from .._study.definition import check_jump_resolution
+
     result = load(args.file)
     resolution = None if args.refine_jumps is None else check_jump_resolution(args.refine_jumps)
     for line in _summary_lines(result, resolution):
@@ -215,6 +223,9 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_plot(args) -> int:
+    from .._plot.sweep import figure_stem, plot_result
+    from .._results.files import load
+
     result = load(args.file)
     outdir = pathlib.Path(args.output or ".")
     stem = figure_stem(result, pathlib.Path(args.file).stem)
@@ -304,6 +315,8 @@ def _logging_for(args):
 def _cache_for(args):
     """Warm starts: the compiled programs kept in a per-user cache (``_engine/cache.py``)
     while the command runs, unless ``--no-cache`` or ``DUALROTOR_NO_CACHE=1``."""
+    from .._engine.cache import cache_opted_out, compilation_cache
+
     return contextlib.nullcontext() if args.no_cache or cache_opted_out() else compilation_cache()
 
 

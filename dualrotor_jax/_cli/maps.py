@@ -11,11 +11,6 @@ from __future__ import annotations
 
 import pathlib
 
-import xarray as xr
-
-from .._analysis.jumps import find_jumps
-from .._plot.maps import plot_map
-
 __all__ = ["add_map_arguments", "plot_maps"]
 
 
@@ -32,6 +27,11 @@ def add_map_arguments(parser) -> None:
 
 def plot_maps(result, args, outdir: pathlib.Path, stem: str) -> list[pathlib.Path]:
     """Write one map per ``--map`` of ``args``; returns the paths."""
+    import xarray as xr
+
+    from .._analysis.jumps import find_jumps
+    from .._plot.maps import plot_map
+
     if not args.map:
         return []
     if isinstance(result, xr.DataTree):

@@ -9,11 +9,10 @@ A study result has grid dims besides order, direction and speed: ``--at NAME=VAL
 from __future__ import annotations
 
 import pathlib
+from typing import TYPE_CHECKING
 
-import xarray as xr
-
-from .._plot.orders import plot_bode, plot_order_map, plot_polar
-from .._plot.sweep import figure_path
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["add_order_arguments", "plot_orders", "wants_orders"]
 
@@ -34,6 +33,8 @@ def wants_orders(args) -> bool:
 
 
 def _point(result, at: list[str]) -> xr.Dataset:
+    import xarray as xr
+
     if isinstance(result, xr.DataTree):
         raise ValueError("--bode/--polar/--order-map need a sweep or a product/zip study; this file is a one-at-a-time tree.")
     ds = result
@@ -47,6 +48,9 @@ def _point(result, at: list[str]) -> xr.Dataset:
 
 def plot_orders(result, args, outdir: pathlib.Path, stem: str) -> list[pathlib.Path]:
     """Write the order figures ``args`` asks for; returns the paths."""
+    from .._plot.orders import plot_bode, plot_order_map, plot_polar
+    from .._plot.sweep import figure_path
+
     if not wants_orders(args):
         return []
     ds = _point(result, args.at)

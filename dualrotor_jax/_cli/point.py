@@ -16,13 +16,8 @@ import tomllib
 
 import numpy as np
 
-from .._analysis.operating_point import analyze_point
 from .._params.errors import InputError
-from .._params.groups import default_params
-from .._engine.schedule import MAX_SPEEDS
 from .._params.units import angular_speed
-from .._plot.operating_point import save_point_figures
-from .._results.files import check_output_path, save
 from .errors import report_error
 
 __all__ = ["add_parser", "run_point", "point_summary", "parse_speeds"]
@@ -72,6 +67,8 @@ def _parse_value(text: str):
 
 
 def _parse_params(items):
+    from .._params.groups import default_params
+
     overrides = {}
     for item in items:
         name, sep, value = item.partition("=")
@@ -82,6 +79,8 @@ def _parse_params(items):
 
 
 def parse_speeds(text):
+    from .._engine.schedule import MAX_SPEEDS
+
     if text is None:
         return None
     parts = text.split(":")
@@ -149,6 +148,9 @@ def point_summary(ds, n_lines: int = 6) -> str:
 
 def run_point(args) -> int:
     """Run the ``point`` subcommand from a parsed namespace; returns the exit status."""
+    from .._analysis.operating_point import analyze_point
+    from .._plot.operating_point import save_point_figures
+    from .._results.files import check_output_path, save
 
     try:
         if args.output:

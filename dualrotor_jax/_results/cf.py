@@ -27,7 +27,6 @@ import enum
 import json
 
 import numpy as np
-import xarray as xr
 
 __all__ = ["CONVENTIONS", "DATATREE_NOTE", "DIMENSIONLESS", "flag_attrs", "parameter_attrs", "with_conventions"]
 
@@ -104,6 +103,8 @@ def with_conventions(result):
     """The CF attributes of a result (Dataset or DataTree) brought up to date with
     its ``parameters`` attr; the data are untouched (a shallow copy for a Dataset, the
     tree's attrs set in place for a DataTree, which is returned)."""
+    import xarray as xr
+
     if isinstance(result, xr.DataTree):
         for node in result.subtree:
             node.attrs = _dataset_attrs(node.attrs)

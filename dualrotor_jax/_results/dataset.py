@@ -8,20 +8,21 @@ from __future__ import annotations
 
 import datetime
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from .._engine.config import SweepConfig
 from .._engine.orders import order_label, tracked_orders
 from .._params.spec import group_meta
 from .._params.batch import stack_params
 from .._params.groups import Params, default_params
-from .._engine.continuation import END_STATE
 from .._engine.status import Status, status_table
 from .._version import __version__
 from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["VARIABLES", "ORDER_VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs", "select_members"]
 
@@ -113,6 +114,10 @@ def provenance_attrs(params: Params, config: SweepConfig) -> dict[str, Any]:
 
 def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *, batched: bool) -> xr.Dataset:
     """Assemble the dataset of a sweep from the compiled program's outputs."""
+    import xarray as xr
+
+    from .._engine.continuation import END_STATE
+
     dims = ("member", "direction", "speed")
     data_vars = {}
     for name in ("amplitude_lp", "amplitude_hp", "dynamic_load", "mean_force_x", "mean_force_y", "stressed_rollers", "window_variation"):

@@ -16,14 +16,16 @@ import logging
 import os
 import pathlib
 import secrets
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from .._params.errors import InputError
 from .._version import __version__
 from .cf import with_conventions
 from .checkpoint import PARTIAL_MAGIC, PARTIAL_SCHEMA, fsync_folder
 from .integrity import DIGEST_ATTR, result_digest, verify_digest
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["save", "load", "SCHEMA", "ResultFileError", "check_output_path", "result_attrs"]
 
@@ -67,6 +69,8 @@ def check_output_path(path) -> pathlib.Path:
 
 def _write(result, tmp: pathlib.Path) -> None:
     """The stamped result, its digest in the root attrs, into ``tmp`` (fsynced)."""
+    import xarray as xr
+
     if isinstance(result, xr.DataTree):
         tree = with_conventions(result.copy())
         tree.attrs["dualrotor_schema"] = SCHEMA
@@ -126,6 +130,8 @@ def _is_checkpoint(p: pathlib.Path) -> bool:
 
 
 def _open(p: pathlib.Path, groups: bool):
+    import xarray as xr
+
     if groups:
         return xr.open_datatree(p, engine="h5netcdf", phony_dims="sort").load()
     with xr.open_dataset(p, engine="h5netcdf", phony_dims="sort") as ds:

@@ -18,9 +18,12 @@ from __future__ import annotations
 
 import hashlib
 import json
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["DIGEST_ATTR", "result_digest", "bytes_digest", "verify_digest"]
 
@@ -69,6 +72,8 @@ def _update_dataset(h, ds: xr.Dataset, attrs: dict) -> None:
 
 def result_digest(result) -> str:
     """SHA-256 (hex) of a result ``Dataset`` or ``DataTree``, as stored and as read back."""
+    import xarray as xr
+
     h = hashlib.sha256()
     if isinstance(result, xr.DataTree):
         for node in sorted(result.subtree, key=lambda n: n.path):

@@ -18,11 +18,11 @@ import enum
 import functools
 import json
 import math
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-import xarray as xr
 
 from .friction import friction_heat
 from .network import GS_MAX_ITERATIONS, GS_TOLERANCE, NODES, network_system, solve_network
@@ -34,6 +34,9 @@ from .._results.cf import DIMENSIONLESS, flag_attrs, parameter_attrs
 from .._results.dataset import parameter_record, params_from_dataset
 from .._engine.status import Status, status_table
 from .._engine.x64 import float64
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["ThermalFlag", "THERMAL_VARIABLES", "thermal_response", "thermal_dataset", "thermal_flag_table", "check_thermal_method"]
 
@@ -203,6 +206,8 @@ def _resolve_thermal(params: Params, thermal_params, overrides) -> ThermalParams
 def _along_member(value, like: xr.DataArray):
     """A parameter leaf as an array aligned with ``like`` (scalar, or batched along
     ``member``)."""
+    import xarray as xr
+
     a = np.asarray(value)
     if a.ndim == 0:
         return a
@@ -221,6 +226,8 @@ def _along_member(value, like: xr.DataArray):
 
 
 def _check_dataset(ds: xr.Dataset, *, needs_record: bool) -> None:
+    import xarray as xr
+
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"ds: expected an xarray.Dataset from dualrotor_jax.sweep, got {type(ds).__name__}.")
     missing = [v for v in ("dynamic_load", "stressed_rollers") if v not in ds]
