@@ -37,6 +37,54 @@ def test_layer_contracts_hold():
     assert "0 broken" in run.stdout
 
 
+#: The rooms that compute and never touch the file system: files are written by
+#: ``_results`` (result files, checkpoints), ``_plot`` (figures) and the command line.
+PURE_ROOMS = ("_params", "_physics", "_engine", "_thermal", "_analysis")
+#: Methods that write, create or remove files and folders, on any object.
+FILE_METHODS = {"write_bytes", "write_text", "mkdir", "touch", "unlink", "rmdir", "savefig", "to_netcdf", "tofile",
+                "to_csv", "to_parquet"}
+#: Modules whose functions write (every function of those with None).
+FILE_FUNCTIONS = {"os": {"replace", "remove", "rename", "makedirs", "mkdir", "unlink", "rmdir", "fdopen"},
+                  "shutil": None, "tempfile": None, "np": {"save", "savez", "savetxt"}}
+#: Modules of the pure rooms that write files today: the compilation cache's folder and
+#: the saved traces of compiled programs, both kept by the engine. The rule holds when
+#: this set is empty; the test fails when it grows or when a module here stops writing.
+WRITES_TO_MOVE = {"_engine/cache.py", "_engine/traces.py"}
+
+
+def _file_writes(path: pathlib.Path) -> list[str]:
+    """``line: call`` of every call in ``path`` that writes to the file system:
+    :data:`FILE_METHODS`, :data:`FILE_FUNCTIONS`, ``open`` in a writing mode."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, ast.Call):
+            continue
+        func = node.func
+        owner = getattr(func.value, "id", None) if isinstance(func, ast.Attribute) else None
+        name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+        if name == "open" and owner is None:
+            modes = [a.value for a in node.args[1:2] + [k.value for k in node.keywords if k.arg == "mode"]
+                     if isinstance(a, ast.Constant)]
+            if any(set(str(m)) & set("wax+") for m in modes):
+                found.append(f"{node.lineno}: open(..., {modes[0]!r})")
+        elif owner in FILE_FUNCTIONS and (FILE_FUNCTIONS[owner] is None or name in FILE_FUNCTIONS[owner]):
+            found.append(f"{node.lineno}: {owner}.{name}")
+        elif name in FILE_METHODS and owner not in FILE_FUNCTIONS:
+            found.append(f"{node.lineno}: .{name}")
+    return found
+
+
+def test_pure_rooms_write_no_files():
+    """params, physics, engine, thermal and analysis compute; writing files is the
+    business of the rooms above them (results, plots, the command line)."""
+    writers = {}
+    for room in PURE_ROOMS:
+        for path in sorted((PACKAGE / room).rglob("*.py")):
+            if found := _file_writes(path):
+                writers[str(path.relative_to(PACKAGE))] = found
+    assert set(writers) == WRITES_TO_MOVE, writers
+
+
 def _imports_of(path: pathlib.Path):
     tree = ast.parse(path.read_text())
     for node in ast.walk(tree):
