@@ -1,11 +1,16 @@
 """Parameter sets: defaults and their provenance, names, units, validation."""
 
 import json
+import os
+import pathlib
+import re
 
 import pytest
 
 import dualrotor_jax as dj
 from dualrotor_jax._params.spec import PARAMETER_SPEC
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def test_defaults_match_bundled_spec():
@@ -19,16 +24,41 @@ def test_defaults_match_bundled_spec():
             assert float(p.get(name)) == pytest.approx(entry["value"], rel=0, abs=0), name
 
 
+def _specification() -> pathlib.Path | None:
+    """The model specification's ``shared/model/parameters.json``: in the checkout, or
+    beside it or a folder above it (where CI and the project's worktrees have it)."""
+    for folder in (ROOT, *ROOT.parents):
+        path = folder / "shared" / "model" / "parameters.json"
+        if path.is_file():
+            return path
+    return None
+
+
 def test_bundled_spec_is_the_projects():
     """The package ships its own copy; it must equal the model specification's, up to
     its citations, which point at the project's own docs/model.md (a wheel has no
     shared/model/MODEL.md)."""
-    import pathlib
-
-    shared = pathlib.Path(__file__).resolve().parents[2] / "shared" / "model" / "parameters.json"
-    if not shared.exists():
-        pytest.skip("shared/ not beside the checkout")
+    shared = _specification()
+    if shared is None:
+        if os.environ.get("CI"):
+            pytest.fail("CI runs with shared/ beside the clone, and it is not there")
+        pytest.skip("no shared/model/parameters.json in or above the checkout")
     assert json.loads(shared.read_text().replace("MODEL.md", "docs/model.md")) == PARAMETER_SPEC
+
+
+def test_bundled_spec_entries_are_complete_and_cite_the_shipped_model():
+    """Every default has a value, unit, symbol, description and source; a source that
+    cites a section of docs/model.md names one the shipped model document has."""
+    headings = set(re.findall(r"^## (\d+)\.", (ROOT / "dualrotor_jax" / "model.md").read_text(), re.M))
+    for group, entries in PARAMETER_SPEC.items():
+        if group == "sweep" or group.startswith("_"):
+            continue
+        for name, entry in entries.items():
+            if name.startswith("_"):
+                continue
+            assert {"value", "unit", "symbol", "source", "description"} <= set(entry), (group, name)
+            for section in re.findall(r"docs/model\.md section (\d+)", entry["source"]):
+                assert section in headings, (name, entry["source"])
 
 
 def test_calibrated_values_are_labelled():
