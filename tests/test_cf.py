@@ -12,7 +12,7 @@ import xarray as xr
 import dualrotor_jax as dj
 from dualrotor_jax._cli.main import main
 
-SPEEDS = np.array([400.0, 450.0])
+SPEEDS = np.array([400.0, 450.0, 500.0])  # the speeds of the suite's other small studies: their programs
 CHEAP = dj.SweepConfig(settle_time=0.1, record_revolutions=5)
 
 #: A plain registry: the package's own (with cSt) is not what another tool has.
