@@ -35,6 +35,7 @@ import re
 import sys
 
 from .._params.errors import InputError
+from .._results.files import check_output_path, load
 from .._version import __version__
 from .campbell import add_parser as add_campbell_parser
 from .errors import report_error
@@ -153,7 +154,6 @@ def _summary_lines(result, resolution: float | None = None) -> list[str]:
 def _cmd_run(args) -> int:
     # The modules are imported where they are first needed, the engine and the plots
     # after the study is checked: a refused study file answers before they load.
-    from .._results.files import check_output_path
     from .._study.output import check_not_an_input
     from .._study.size import runtime_estimate
     from .._study.study_file import default_study, read_study
@@ -212,7 +212,6 @@ def _has_failures(result) -> bool:
 
 
 def _cmd_info(args) -> int:
-    from .._results.files import load
     from .._study.definition import check_jump_resolution
 
     result = load(args.file)
@@ -224,7 +223,6 @@ def _cmd_info(args) -> int:
 
 def _cmd_plot(args) -> int:
     from .._plot.sweep import figure_stem, plot_result
-    from .._results.files import load
 
     result = load(args.file)
     outdir = pathlib.Path(args.output or ".")
