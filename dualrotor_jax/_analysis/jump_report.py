@@ -19,12 +19,12 @@ import textwrap
 from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from .._results.display import display_unit
 
 if TYPE_CHECKING:
     import pandas
+    import xarray as xr
 
 __all__ = ["jump_frame", "format_jump_frame", "JUMP_COLUMNS", "COLUMN_HELP", "column_help"]
 
@@ -73,6 +73,7 @@ def jump_frame(jumps: xr.Dataset, *, skip_empty: bool = False) -> "pandas.DataFr
     of the jump speeds (rad/s); NaN where a value is absent (:data:`COLUMN_HELP`).
     With ``skip_empty``, regions with neither jump are left out."""
     import pandas as pd
+    import xarray as xr
 
     if not isinstance(jumps, xr.Dataset) or "omega_up" not in jumps:
         raise ValueError("jump_frame: expected the dataset of dualrotor_jax.find_jumps.")

@@ -15,12 +15,14 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import io
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from .._params.errors import InputError
 from .._results.files import load, result_kind, write_atomically
 from .._results.output_file import check_new_output, claimed_output
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["add_parser", "result_frame", "run_export"]
 
@@ -67,6 +69,7 @@ def _dataset_frame(ds: xr.Dataset):
 def result_frame(result):
     """A result (Dataset or DataTree of them) as one flat :class:`pandas.DataFrame`."""
     import pandas as pd
+    import xarray as xr
 
     if isinstance(result, xr.DataTree):
         frames = []

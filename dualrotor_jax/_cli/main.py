@@ -37,26 +37,8 @@ import re
 import sys
 import urllib.parse
 
-import numpy as np
-import xarray as xr
-
-from .._analysis.jump_report import column_help, format_jump_frame, jump_frame
-from .._analysis.ensemble import replicated_jump_lines
-from .._analysis.jumps import find_jumps
-from .._analysis.refine import refine_jumps
-from .._engine.batched import default_threads
-from .._engine.cache import cache_opted_out, compilation_cache, default_cache_dir, without_cache
-from .._engine.status import Status
-from .._plot.sweep import figure_stem, plot_result
 from .._params.errors import InputError
-from .._results.display import display_unit
-from .._params.limits import check_refinement
 from .._results.files import check_output_path, load, result_kind
-from .._study.executor import resolve_executor
-from .._study.output import check_not_an_input
-from .._study.size import runtime_estimate
-from .._study.definition import check_jump_resolution
-from .._study.study_file import default_study, read_study
 from .._version import __version__
 from .basin import add_parser as add_basin_parser
 from .campbell import add_parser as add_campbell_parser
@@ -121,6 +103,11 @@ def _replicas(value) -> int:
 def _jump_lines(head: str, ds, resolution: float | None, replicas: int = 1) -> list[str]:
     """The jump table of a result's dynamic load, refined where ``resolution`` is given
     (over ``replicas`` perturbed continuations: medians and 5-95 % intervals)."""
+    from .._analysis.ensemble import replicated_jump_lines
+    from .._analysis.jump_report import format_jump_frame, jump_frame
+    from .._analysis.jumps import find_jumps
+    from .._analysis.refine import refine_jumps
+
     if resolution is None:
         lines = [f"{head}jumps of the dynamic load (columns: dualrotor info --help):"]
         jumps = find_jumps(ds, "dynamic_load")
@@ -138,6 +125,11 @@ def _jump_lines(head: str, ds, resolution: float | None, replicas: int = 1) -> l
 def _summary_lines(result, resolution: float | None = None, replicas: int = 1) -> list[str]:
     """A compact description of a result: dims, grid, failures, jumps (refined to
     ``resolution`` rad/s where given)."""
+    from .._results.display import display_unit
+    import numpy as np
+    import xarray as xr
+
+    from .._engine.status import Status
 
     lines = []
     items = (
@@ -197,6 +189,8 @@ def _check_scheduler(address: str) -> str:
 
 def _executor(args):
     """The Dask executor of ``--workers`` / ``--scheduler`` (None: this process)."""
+    from .._study.executor import resolve_executor
+
     if args.workers is None and args.scheduler is None:
         return None
     if args.scheduler is not None:
@@ -210,6 +204,12 @@ def _executor(args):
 
 
 def _cmd_run(args) -> int:
+    # The modules are imported where they are first needed, the engine and the plots
+    # after the study is checked: a refused study file answers before they load.
+    from .._study.output import check_not_an_input
+    from .._study.size import runtime_estimate
+    from .._study.study_file import default_study, read_study
+
     study = read_study(args.study) if args.study else default_study()
     if args.speeds is not None:  # a quick look at a study on a few speeds
         study = study.replace(speeds=parse_speeds(args.speeds))
@@ -222,6 +222,9 @@ def _cmd_run(args) -> int:
         _check_plot_folder(args.plot)
     if args.refine_jumps is not None:
         study = study.replace(jump_resolution=args.refine_jumps)
+    from .._engine.batched import default_threads
+    from .._params.limits import check_refinement
+
     if study.jump_resolution is not None:  # before the study integrates
         check_refinement(study.jump_resolution, study.speeds)
     if args.replicas is not None:
@@ -230,6 +233,8 @@ def _cmd_run(args) -> int:
     estimate = runtime_estimate(study, threads=args.workers or args.threads or default_threads())
     if estimate.seconds >= LONG_RUN_S:
         _say(estimate.text())
+    from .._plot.sweep import figure_stem, plot_result
+
     executor = _executor(args)
     try:
         result = study.run(
@@ -266,6 +271,9 @@ def _interrupted_line(out: pathlib.Path, args) -> str:
 
 
 def _has_failures(result) -> bool:
+    import numpy as np
+    import xarray as xr
+
     if isinstance(result, xr.DataTree):
         return any(_has_failures(n.to_dataset()) for n in result.children.values())
     return "status" in result and bool(np.any(result.status.values != 0))
@@ -273,6 +281,8 @@ def _has_failures(result) -> bool:
 
 def _refinable(result, resolution) -> None:
     """``info --refine-jumps``: a sweep or study file, refined finer than its grid."""
+    from .._params.limits import check_refinement
+
     kind = result_kind(result)
     if kind not in ("sweep", "study"):
         raise CLIError(f"--refine-jumps: {_KINDS[kind]} has no jumps to refine (only sweeps and studies do).")
@@ -282,6 +292,8 @@ def _refinable(result, resolution) -> None:
 
 
 def _cmd_info(args) -> int:
+    from .._study.definition import check_jump_resolution
+
     result = load(args.file, verify=not args.no_verify)
     resolution = None if args.refine_jumps is None else check_jump_resolution(args.refine_jumps)
     if resolution is not None:
@@ -297,6 +309,8 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_plot(args) -> int:
+    from .._plot.sweep import figure_stem, plot_result
+
     result = load(args.file)
     kind = result_kind(result)
     if kind not in ("sweep", "study"):
@@ -312,6 +326,8 @@ def _cmd_plot(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .._analysis.jump_report import column_help
+
     parser = argparse.ArgumentParser(prog="dualrotor", description="Dual-rotor inter-shaft bearing dynamics and thermal studies.")
 
     parser.add_argument("--version", action="version", version=f"dualrotor-jax {__version__}")
@@ -388,6 +404,8 @@ def _add_global_options(parser: argparse.ArgumentParser) -> None:
 
 def _cache_dir_text() -> str:
     """Where the compilation cache is in this environment, with ``~`` for the home."""
+    from .._engine.cache import default_cache_dir
+
     path = str(default_cache_dir())
     home = os.path.expanduser("~")
     return "~" + path[len(home):] if home not in ("", "/") and path.startswith(home + os.sep) else path
@@ -428,6 +446,8 @@ def _logging_for(args):
 def _cache_for(args):
     """Warm starts: the compiled programs kept in a per-user cache (``_engine/cache.py``)
     while the command runs, unless ``--no-cache`` or ``DUALROTOR_NO_CACHE=1``."""
+    from .._engine.cache import cache_opted_out, compilation_cache, without_cache
+
     off = getattr(args, "no_cache", False) or cache_opted_out()
     return without_cache() if off else compilation_cache()
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 import pathlib
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from .._params.errors import InputError
-from .._plot.orders import plot_bode, plot_order_map, plot_polar
-from .._plot.sweep import figure_path
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["add_order_arguments", "plot_orders", "wants_orders"]
 
@@ -36,6 +36,8 @@ def wants_orders(args) -> bool:
 
 
 def _point(result, at: list[str]) -> xr.Dataset:
+    import xarray as xr
+
     if isinstance(result, xr.DataTree):
         raise InputError("--bode/--polar/--order-map need a sweep or a product/zip study; this file is a one-at-a-time tree.")
     ds = result
@@ -69,6 +71,9 @@ def _select(ds: xr.Dataset, item: str) -> xr.Dataset:
 
 def plot_orders(result, args, outdir: pathlib.Path, stem: str) -> list[pathlib.Path]:
     """Write the order figures ``args`` asks for; returns the paths."""
+    from .._plot.orders import plot_bode, plot_order_map, plot_polar
+    from .._plot.sweep import figure_path
+
     if not wants_orders(args):
         return []
     ds = _point(result, args.at)

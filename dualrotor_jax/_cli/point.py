@@ -16,13 +16,9 @@ import tomllib
 
 import numpy as np
 
-from .._analysis.operating_point import analyze_point
 from .._params.errors import InputError
-from .._params.groups import default_params
 from .._params.limits import speed_range
 from .._params.units import angular_speed
-from .._plot.operating_point import save_point_figures
-from .._results.files import save
 from .._results.output_file import check_new_output, claimed_output
 from .errors import report_error
 
@@ -74,6 +70,8 @@ def _parse_value(text: str):
 
 
 def _parse_params(items):
+    from .._params.groups import default_params
+
     return default_params(**param_overrides(items))
 
 
@@ -153,6 +151,9 @@ def point_summary(ds, n_lines: int = 6) -> str:
 
 def run_point(args) -> int:
     """Run the ``point`` subcommand from a parsed namespace; returns the exit status."""
+    from .._analysis.operating_point import analyze_point
+    from .._plot.operating_point import save_point_figures
+    from .._results.files import save
 
     try:
         out = None if args.output is None else check_new_output(args.output, force=args.force, inputs=[])  # before the run, not after it

@@ -8,21 +8,22 @@ from __future__ import annotations
 
 import datetime
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from .._engine.config import SweepConfig
 from .._engine.orders import order_label, tracked_orders
 from .._params.spec import group_meta
 from .._params.batch import take_members
 from .._params.groups import Params
-from .._engine.speed_scan import END_STATE
 from .._engine.status import Status, status_table
 from .._version import __version__
 from .cf import CONVENTIONS, DIMENSIONLESS, flag_attrs, parameter_attrs
 from .members import result_members, with_member_table
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["VARIABLES", "ORDER_VARIABLES", "sweep_dataset", "params_from_dataset", "provenance_attrs"]
 
@@ -119,6 +120,10 @@ def sweep_dataset(out: dict, sched: dict, batch: Params, config: SweepConfig, *,
     variables, their labels, the member table of ``batch``
     (:mod:`~dualrotor_jax._results.members`) and the provenance (``record``: the
     ``parameters`` attr, by default :func:`parameter_record` of ``batch``)."""
+    import xarray as xr
+
+    from .._engine.speed_scan import END_STATE
+
     dims = ("member", "direction", "speed")
     data_vars = {}
     failed = np.asarray(out["status"]) != 0  # no number of a failed point is a response: NaN, not 0 N

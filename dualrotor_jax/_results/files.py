@@ -21,14 +21,16 @@ import os
 import pathlib
 import re
 import secrets
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from .._params.errors import InputError
 from .._version import __version__
 from .cf import with_conventions
 from .checkpoint import PARTIAL_MAGIC, PARTIAL_SCHEMA, fsync_folder, write_whole
 from .integrity import DIGEST_ATTR, result_digest, verify_digest
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["save", "load", "SCHEMA", "ResultFileError", "check_output_path", "result_attrs", "result_kind",
            "write_atomically", "remove_leftovers", "WriteError"]
@@ -122,6 +124,8 @@ def result_kind(result) -> str | None:
     (the jump table of :func:`~dualrotor_jax.find_jumps` or
     :func:`~dualrotor_jax.refine_jumps`, or a DataTree of them), ``"point"`` (an
     operating point), ``"campbell"`` (a Campbell diagram); None for anything else."""
+    import xarray as xr
+
     if isinstance(result, xr.DataTree):
         kinds = {result_kind(n.to_dataset()) for n in result.subtree if n.has_data}
         return {"sweep": "study", "jumps": "jumps"}.get(kinds.pop()) if len(kinds) == 1 else None
@@ -141,6 +145,8 @@ def result_kind(result) -> str | None:
 def _netcdf_bytes(result) -> bytes:
     """The stamped result, its digest in the root attrs, as the bytes of an HDF5 file
     (built in memory, so that a full disk meets a plain write, never HDF5's)."""
+    import xarray as xr
+
     buf = io.BytesIO()
     if isinstance(result, xr.DataTree):
         tree = with_conventions(result.copy())
@@ -190,6 +196,8 @@ def save(result, path) -> pathlib.Path:
     replaces ``path``. Anything else (:func:`result_kind` None) is refused. Returns
     the resolved path.
     """
+    import xarray as xr
+
     if not isinstance(result, (xr.Dataset, xr.DataTree)):
         raise TypeError(f"save: expected an xarray Dataset or DataTree, got {type(result).__name__}.")
     if result_kind(result) is None:
@@ -229,6 +237,8 @@ def _is_checkpoint(p: pathlib.Path) -> bool:
 
 
 def _open(p: pathlib.Path, groups: bool):
+    import xarray as xr
+
     if groups:
         return xr.open_datatree(p, engine="h5netcdf", phony_dims="sort").load()
     with xr.open_dataset(p, engine="h5netcdf", phony_dims="sort") as ds:

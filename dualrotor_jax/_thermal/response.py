@@ -18,11 +18,11 @@ import enum
 import functools
 import json
 import math
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-import xarray as xr
 
 from .friction import friction_heat
 from .network import GS_MAX_ITERATIONS, GS_TOLERANCE, NODES, network_system, solve_network
@@ -37,6 +37,9 @@ from .._results.members import INDEX, result_members, with_member_table
 from .._engine.cache import package_cache
 from .._engine.status import Status, status_table
 from .._engine.x64 import float64
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["ThermalFlag", "THERMAL_VARIABLES", "thermal_response", "thermal_dataset", "thermal_flag_table", "check_thermal_method"]
 
@@ -207,6 +210,8 @@ def _along_member(value, like: xr.DataArray, index: xr.DataArray | None = None):
     """A parameter leaf as an array aligned with ``like``: a scalar, a batch along
     ``member`` (``index`` None), or one value per parameter set, each grid point taking
     the set ``index`` (an int DataArray over grid dims of ``like``) names."""
+    import xarray as xr
+
     a = np.asarray(value)
     if a.ndim == 0:
         return a
@@ -228,6 +233,8 @@ def _along_member(value, like: xr.DataArray, index: xr.DataArray | None = None):
 
 
 def _check_dataset(ds: xr.Dataset, *, needs_record: bool) -> None:
+    import xarray as xr
+
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"ds: expected an xarray.Dataset from dualrotor_jax.sweep, got {type(ds).__name__}.")
     missing = [v for v in ("dynamic_load", "stressed_rollers") if v not in ds]
@@ -248,6 +255,8 @@ def _record_thermal(out: xr.Dataset, params: Params, tp: ThermalParams, index: x
     """Record the parameters used (the dynamics' with these thermal ones) in the
     member table, in attrs['parameters'] and, where a thermal value differs between
     the members of a batch, as a member coordinate."""
+    import xarray as xr
+
     by_set = index is not None and index.dims == ("member",)  # a batch sweep's own sets
     for name, meta in group_meta(ThermalParams).items():
         value = np.asarray(getattr(tp, name))
