@@ -30,7 +30,7 @@ def _die():
     os.kill(os.getpid(), signal.SIGKILL)
 
 
-def fake_chunk(batch, schedule, config, n_max, threads=None, chunks=1):
+def fake_chunk(batch, schedule, config, n_max, threads=None, chunks=1, progress=None):
     """Outputs of the shape and kind the engine returns, from the members' e1, e2, delta0."""
     speeds = np.asarray(schedule["speeds"])
     n = np.shape(batch.operating.e1)[0]

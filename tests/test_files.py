@@ -23,7 +23,6 @@ from dualrotor_jax._cli.main import main
 from dualrotor_jax._results import checkpoint as checkpoint_module
 from dualrotor_jax._results import files as files_module
 from dualrotor_jax._results.checkpoint import Checkpoint, partial_path, read_partial
-from dualrotor_jax._engine import batched
 from dualrotor_jax._results.integrity import result_digest
 from dualrotor_jax._results.lock import OutputLock, lock_path
 from dualrotor_jax._study import executor
@@ -533,12 +532,12 @@ def test_temporary_files_a_killed_save_left_are_removed_by_the_next_run(fake_eng
 
 
 # -- every command that writes a file follows run's rules -------------------------------------
-def test_export_campbell_and_point_refuse_existing_files_and_their_inputs(fake_engine, studies, tmp_path, capsys):
+def test_export_campbell_and_point_refuse_existing_files_and_their_inputs(fake_engine, studies, tmp_path, capsys,
+                                                                          compiled_programs):
     out, table = tmp_path / "out.h5", tmp_path / "t.csv"
     assert _run(studies[0], "-o", out) == 0
     table.write_text("my notes")
     study_text = studies[0].read_text()
-    before = batched.TRACE_COUNT
     for command, match in ((["export", str(out), "--csv", str(table)], "exists"),
                            (["export", str(out), "--csv", str(out), "--force"], "is the input"),
                            (["campbell", str(studies[0]), "-o", str(table)], "exists"),
@@ -546,7 +545,7 @@ def test_export_campbell_and_point_refuse_existing_files_and_their_inputs(fake_e
                            (["point", "--speed", "600", "-o", str(table)], "exists")):
         assert main(command) == 2 and match in _one_line_err(capsys), command
     assert table.read_text() == "my notes" and studies[0].read_text() == study_text and _data(out)
-    assert batched.TRACE_COUNT == before  # refused before anything compiled
+    assert not len(compiled_programs)  # refused before anything compiled
     assert main(["export", str(out), "--csv", str(table), "--force"]) == 0
     assert "dynamic_load [N]" in table.read_text().splitlines()[0]
     assert not list(tmp_path.glob(".*.tmp")) and not lock_path(table).exists()

@@ -445,22 +445,21 @@ def _sweep_file(path) -> str:
 
 @pytest.mark.parametrize("resolution, match", [("1e-9", "fine speeds"), ("1e-6", "fine speeds"),
                                                ("100", "not finer than the grid"), ("1e308", "not finer than the grid")])
-def test_a_refinement_resolution_is_checked_against_the_grid_before_anything_runs(resolution, match, tmp_path, capsys):
+def test_a_refinement_resolution_is_checked_against_the_grid_before_anything_runs(resolution, match, tmp_path, capsys,
+                                                                                    compiled_programs):
     study = _study_file(tmp_path, '[speeds]\nstart = 600\nstop = 700\nstep = 10\n')
-    before = batched.TRACE_COUNT
     assert match in _refused(capsys, "run", study, "--refine-jumps", resolution, "-o", str(tmp_path / "x.h5"))
     assert not (tmp_path / "x.h5").exists() and not (tmp_path / "x.h5.partial").exists()  # the study did not run
     assert match in _refused(capsys, "info", _sweep_file(tmp_path / "r.h5"), "--refine-jumps", resolution)
     in_file = _study_file(tmp_path, f'[speeds]\nstart = 600\nstop = 700\nstep = 10\n[jumps]\nresolution = {resolution}\n')
     assert match in _refused(capsys, "run", in_file, "-o", str(tmp_path / "x.h5"))
-    assert batched.TRACE_COUNT == before
+    assert not len(compiled_programs)  # refused before anything compiled
 
 
-def test_the_recorded_window_of_a_point_is_checked_against_memory(capsys):
-    before = batched.TRACE_COUNT
+def test_the_recorded_window_of_a_point_is_checked_against_memory(capsys, compiled_programs):
     err = _refused(capsys, "point", "--speed", "675", "--revolutions", "100000000")
     assert "GB of memory" in err and "fewer revolutions" in err
-    assert batched.TRACE_COUNT == before
+    assert not len(compiled_programs)  # refused before anything compiled
 
 
 @pytest.mark.parametrize("option", [{"overwrite": "false"}, {"overwrite": "no"}, {"resume": "no"}, {"resume": 1},

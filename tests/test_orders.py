@@ -108,7 +108,7 @@ def test_orders_store_no_trajectory():
     ds = dj.sweep(_members()[:2], SHORT, config=dj.SweepConfig(settle_time=0.05, record_revolutions=4, orders=USER), thermal=False)
     # no time dim: the only extra dims are the orders and the 19 components of the
     # stored end state (one state per speed, what a branch continues from)
-    assert set(ds.dims) == {"member", "direction", "speed", "order", "state"}
+    assert set(ds.dims) == {"member", "direction", "speed", "order", "state", "parameter_set"}
     assert ds.sizes["state"] == 19
     assert ds.sizes["order"] == 3
     for name in ("order_amplitude_lp", "order_phase_lp", "order_amplitude_hp", "order_phase_hp",
@@ -167,8 +167,10 @@ def test_bode_polar_and_order_map_render_and_the_cli_draws_them(linear_sweep, tm
     # rises through 90 degrees once across its critical speed, without a 360 jump
     bode_phase = dj.plot_bode(ds, "1xLP", "lp").axes[1].lines[0].get_ydata()
     assert np.all(np.diff(bode_phase) > 0) and bode_phase[0] < 90 < bode_phase[-1] < 180
-    lines = dj.sweep_figure(ds, "order_amplitude_lp").axes[0].lines  # one curve per order and direction
-    assert len(lines) == 2 * ds.sizes["order"] and "order 1xLP (up)" in [ln.get_label() for ln in lines]
+    figure = dj.sweep_figure(ds, "order_amplitude_lp")
+    lines = figure.axes[0].lines  # one curve per order and direction, named in the legend
+    legend = [text.get_text() for lg in figure.legends for text in lg.get_texts()]
+    assert len(lines) == 2 * ds.sizes["order"] and any("1xLP" in text for text in legend)
     with pytest.raises(ValueError, match="not tracked"):
         dj.plot_bode(ds, "3xLP")
     path = dj.save(ds, tmp_path / "lin.h5")

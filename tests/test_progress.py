@@ -51,7 +51,9 @@ def notebook(monkeypatch):
 
 
 @pytest.fixture
-def shown(notebook):
+def shown(notebook, compiled_programs):
+    """The study's bar in a notebook, in a fresh registry: its programs are built (the
+    compile phase shows) whatever the worker ran before."""
     return notebook(lambda: dj.run_study(GRID, SPEEDS, config=CHEAP, progress=True))
 
 

@@ -33,6 +33,6 @@ def test_sincos_at_quadrant_boundaries():
 
 
 def test_windows_beyond_the_phase_range_are_refused_before_compiling():
-    p = dj.default_params()
+    p = dj.default_params().replace(allow_out_of_bounds=True)  # 1e6 rad/s is beyond the speed bounds too
     with pytest.raises(ValueError, match="phases reach"):
         dj.sweep(p, [1e6], config=dj.SweepConfig(settle_time=10.0), thermal=False)

@@ -59,7 +59,9 @@ def _orders_as_columns(ds: xr.Dataset) -> xr.Dataset:
 
 def _dataset_frame(ds: xr.Dataset):
     ds = _orders_as_columns(ds)
-    dims = [d for d in ds.dims if d != "state"]  # end_state: the continuation state, not a table column
+    # end_state (the continuation state) and the member table (parameter_set, whose values
+    # are the grid's columns already) are not rows of the table
+    dims = [d for d in ds.dims if d not in ("state", "parameter_set")]
     names = [v for v in ds.data_vars if set(ds[v].dims) <= set(dims) and ds[v].dims]
     frame = ds[names].to_dataframe(dim_order=dims).reset_index()
     renames = {c: _header(ds, c) for c in frame.columns if c in ds.variables}

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import equinox as eqx
 import jax
@@ -33,6 +33,10 @@ from .spec import (
     param_field,
 )
 from .units import to_unit
+
+
+if TYPE_CHECKING:
+    import pandas
 
 __all__ = [
     "RotorParams",
@@ -370,7 +374,7 @@ def parameter_metadata() -> list[ParamMeta]:
     return [m for cls in _GROUPS.values() for m in group_meta(cls).values()]
 
 
-def parameter_table(params: Params | None = None):
+def parameter_table(params: Params | None = None) -> pandas.DataFrame:
     """Every parameter of ``params`` (default: :func:`default_params`) as a
     :class:`pandas.DataFrame`, one row per parameter (index: its name), in group
     order: ``group``, ``symbol`` (the paper's), ``value`` and ``unit`` (µm for the
