@@ -35,15 +35,16 @@ ROOMS = {
 
 
 def public_names() -> dict[str, list[str]]:
-    """The public names re-exported by ``dualrotor_jax/__init__.py``, by room, in order."""
+    """The public names re-exported by ``dualrotor_jax/__init__.py`` (its imports for type
+    checkers: the same names its module ``__getattr__`` loads on first use), by room."""
     tree = ast.parse((ROOT / "dualrotor_jax" / "__init__.py").read_text())
     rooms: dict[str, list[str]] = {}
-    for node in tree.body:
+    for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
             room = node.module.split(".")[0]
             for alias in node.names:
                 name = alias.asname or alias.name
-                if room in ROOMS and not name.startswith("_"):
+                if room in ROOMS and not name.startswith("_") and name not in rooms.get(room, []):
                     rooms.setdefault(room, []).append(name)
     return {room: rooms[room] for room in ROOMS if room in rooms}
 

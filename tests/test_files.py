@@ -584,7 +584,7 @@ def test_a_file_size_limit_at_the_final_save_is_one_line_and_the_run_resumes(fak
 
 
 def test_failed_members_store_nan_not_zero_loads_or_finite_temperatures(studies, tmp_path, monkeypatch):
-    def failing(batch, schedule, config, n_max, threads=None, chunks=1):
+    def failing(batch, schedule, config, n_max, threads=None, chunks=1, progress=None):
         out = fake_chunk(batch, schedule, config, n_max, threads, chunks)
         blew = np.asarray(batch.operating.e1) > 3.5e-6  # the members with e1 = 4 and 5 um blow up at the last speed
         out["status"][blew, :, -1] = int(dj.Status.NONFINITE)

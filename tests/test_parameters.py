@@ -48,8 +48,8 @@ def test_bundled_spec_is_the_projects():
 
 def test_bundled_spec_entries_are_complete_and_cite_the_shipped_model():
     """Every default has a value, unit, symbol, description and source; a source that
-    cites a section of docs/model.md names one the shipped model document has."""
-    headings = set(re.findall(r"^## (\d+)\.", (ROOT / "dualrotor_jax" / "model.md").read_text(), re.M))
+    cites a section of docs/model.md names one the model document has."""
+    headings = set(re.findall(r"^## (\d+)\.", (ROOT / "docs" / "model.md").read_text(), re.M))
     for group, entries in PARAMETER_SPEC.items():
         if group == "sweep" or group.startswith("_"):
             continue

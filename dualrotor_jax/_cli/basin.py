@@ -10,16 +10,17 @@ package's atomic :func:`~dualrotor_jax.save` and, with ``--plot``, the figures.
 
 from __future__ import annotations
 
+
 import argparse
 import pathlib
 
 import numpy as np
 
-from .._plot.basin import save_basin_figures
 from .._results.files import check_output_path, save
-from .._study.basin import DEFAULT_SAMPLES, basin_stability
 from .._study.study_file import default_study, read_study
+from .._params.limits import DEFAULT_SAMPLES
 from .point import parse_speeds
+
 
 __all__ = ["add_parser", "run_basin", "basin_lines"]
 
@@ -65,6 +66,9 @@ def basin_lines(ds) -> list[str]:
 def run_basin(args) -> int:
     """Run the ``basin`` subcommand from a parsed namespace; returns the exit status
     (refusals are reported by the caller, :func:`~dualrotor_jax._cli.main.main`)."""
+    from .._plot.basin import save_basin_figures
+    from .._study.basin import basin_stability
+
     study = read_study(args.study) if args.study else default_study()
     if args.output:
         check_output_path(args.output)  # before the run, not after it

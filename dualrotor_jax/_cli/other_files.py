@@ -8,17 +8,14 @@ their figures. The options of sweeps and studies (``--var``, ``--map``, ``--bode
 
 from __future__ import annotations
 
+
 import pathlib
 
-import xarray as xr
 
-from .._analysis.campbell import critical_speeds
-from .._analysis.jump_report import format_jump_frame, jump_frame
-from .._plot.campbell import plot_campbell
-from .._plot.operating_point import save_point_figures
 from .campbell import critical_table
 from .orders import wants_orders
 from .point import point_summary
+
 
 __all__ = ["KINDS", "other_summary", "plot_other"]
 
@@ -41,6 +38,10 @@ _FIGURES = {
 
 def other_summary(result, kind: str) -> list[str]:
     """The lines ``info`` prints for an operating point or a Campbell diagram."""
+    import xarray as xr
+    from .._analysis.campbell import critical_speeds
+    from .._analysis.jump_report import format_jump_frame, jump_frame
+
     if kind == "point":
         return [f"{KINDS[kind]}; `dualrotor plot FILE` draws {_FIGURES[kind]}", *point_summary(result).splitlines()]
     if kind == "jumps":
@@ -58,6 +59,9 @@ def other_summary(result, kind: str) -> list[str]:
 def plot_other(result, kind: str, args) -> list:
     """The figures of an operating point or a Campbell diagram into ``-o DIR``;
     the options of sweeps and studies are refused, saying what the file can plot."""
+    from .._plot.campbell import plot_campbell
+    from .._plot.operating_point import save_point_figures
+
     asked = [flag for flag, on in (("--var", args.var), ("--map", args.map), ("--bode/--polar/--order-map", wants_orders(args))) if on]
     if asked:
         raise ValueError(f"{args.file} is {KINDS[kind]}: {', '.join(asked)} apply to sweeps and studies; "

@@ -119,7 +119,8 @@ def compile_program(name: str, fn, args: tuple, *, static=(), options=None, fold
     ``fn`` takes its static configuration by closure and ``static`` names it (part
     of the key, with ``name``); ``args`` are the inputs (arrays or
     ``jax.ShapeDtypeStruct``; pytrees of tuples and lists only, as an exported
-    program's signature must be).
+    program's signature must be). A program that holds a host callback cannot be
+    exported: it is compiled directly, and JAX's persistent cache does not keep it.
     """
     if folder is None:
         return jax.jit(_named(fn, name), compiler_options=options).lower(*args).compile(), "traced"
@@ -127,7 +128,10 @@ def compile_program(name: str, fn, args: tuple, *, static=(), options=None, fold
     exported = _load(path) if path.exists() else None
     how = "loaded"
     if exported is None:
-        exported, how = jax.export.export(jax.jit(_named(fn, name)))(*args), "exported"
+        try:
+            exported, how = jax.export.export(jax.jit(_named(fn, name)))(*args), "exported"
+        except NotImplementedError:  # a host callback (an equinox runtime check): no trace
+            return jax.jit(_named(fn, name), compiler_options=options).lower(*args).compile(), "traced"
         try:
             _write_atomic(path, bytes(exported.serialize()))
         except OSError:  # a read-only cache: run on without saving the trace

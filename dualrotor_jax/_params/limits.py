@@ -20,6 +20,9 @@ from .errors import InputError
 __all__ = ["memory_limit", "check_memory", "check_count", "check_refinement", "speed_range", "MAX_REFINE_SPEEDS",
            "MAX_SPEEDS"]
 
+#: Start states per speed and grid point of a basin-stability estimate, by default.
+DEFAULT_SAMPLES = 64
+
 #: Most LP speeds one sweep or study may have (a sanity bound: each speed is a settle
 #: and a record window, about 2 x 10^4 steps at the defaults).
 MAX_SPEEDS = 100_000

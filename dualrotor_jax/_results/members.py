@@ -17,14 +17,19 @@ A result without a table is read from its JSON record and its grid coordinates.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import json
 
 import numpy as np
-import xarray as xr
 
 from .._params.batch import stack_params, take_members
 from .._params.groups import BearingParams, OperatingParams, Params, RotorParams, ThermalParams, default_params
 from .._params.spec import group_meta
+
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["SET_DIM", "INDEX", "member_table", "with_member_table", "drop_member_table", "result_members", "grid_params"]
 
@@ -47,6 +52,8 @@ def member_table(params: Params, index) -> dict:
     """The coordinates of the table of ``params`` (one set, or a batch of sets; leaves
     that are scalars are the same in every set) and ``index`` (an int DataArray over
     the grid dims, or an int for a result without grid dims)."""
+    import xarray as xr
+
     shape = params.batch_shape or (1,)
     coords = {}
     for gname in _GROUPS:
@@ -107,6 +114,8 @@ def _from_record(ds: xr.Dataset, dims: tuple) -> tuple[Params, xr.DataArray]:
     """A result without a member table: one set per point of the grid dims ``dims``,
     from the JSON record (lists over ``member`` in a batch) and the coordinates of
     varied parameters."""
+    import xarray as xr
+
     if "parameters" not in ds.attrs:
         raise ValueError("the result records no parameters (no member table, no attrs['parameters']); "
                          "it is not a dualrotor-jax result, or pass its parameters explicitly.")
@@ -136,6 +145,8 @@ def result_members(ds: xr.Dataset) -> tuple[Params, xr.DataArray]:
     allowed to exceed (``allow_out_of_bounds``) and ``|lam| <= 1`` where it allowed
     it are not refused. A result without a table (an older file, a dataset built by
     hand) is read from ``attrs["parameters"]`` and its grid coordinates."""
+    import xarray as xr
+
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"expected the xarray Dataset of a result, got {type(ds).__name__}.")
     if INDEX in ds.variables:

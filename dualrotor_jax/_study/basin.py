@@ -27,6 +27,7 @@ from .._engine.x64 import float64
 from .._params.batch import as_batch, stack_params, take_members
 from .._params.errors import InputError
 from .._params.groups import Params
+from .._params.limits import DEFAULT_SAMPLES
 from .._physics.rotor import N_STATE, gravity_equilibrium
 from .definition import StudyDefinition
 from .plan import plan_study
@@ -42,7 +43,6 @@ __all__ = ["basin_stability", "DEFAULT_BOX", "DEFAULT_SAMPLES"]
 #: tilts at equilibrium.
 DEFAULT_BOX = np.array([3.0, 3.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0] * 2)
 #: Samples per speed and grid point when no ``initial_states`` are given.
-DEFAULT_SAMPLES = 64
 _WHERE = "basin_stability"
 
 
