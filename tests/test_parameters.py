@@ -1,7 +1,6 @@
 """Parameter sets: defaults and their provenance, names, units, validation."""
 
 import json
-import os
 import pathlib
 import re
 
