@@ -57,7 +57,7 @@ def _engine_compile_log():
         def emit(self, record):
             m = re.match(r"compiled the sweep program in ([0-9.]+) s", record.getMessage())
             if m:
-                seconds.append(float(record.args[0]))
+                seconds.append(float(m.group(1)))
 
     log = logging.getLogger("dualrotor_jax._engine.progress")
     log.addHandler(Grab())
