@@ -12,15 +12,20 @@ from dualrotor_jax._params.spec import PARAMETER_SPEC
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def test_defaults_match_bundled_spec():
-    p = dj.default_params()
+def _parameter_entries():
+    """``(group, name, entry)`` of every parameter of the bundled specification."""
     for group, entries in PARAMETER_SPEC.items():
         if group == "sweep" or group.startswith("_"):
             continue
         for name, entry in entries.items():
-            if name.startswith("_"):
-                continue
-            assert float(p.get(name)) == pytest.approx(entry["value"], rel=0, abs=0), name
+            if not name.startswith("_"):
+                yield group, name, entry
+
+
+def test_defaults_match_bundled_spec():
+    p = dj.default_params()
+    for _, name, entry in _parameter_entries():
+        assert float(p.get(name)) == pytest.approx(entry["value"], rel=0, abs=0), name
 
 
 def _specification() -> pathlib.Path | None:
@@ -47,15 +52,10 @@ def test_bundled_spec_entries_are_complete_and_cite_the_shipped_model():
     """Every default has a value, unit, symbol, description and source; a source that
     cites a section of docs/model.md names one the model document has."""
     headings = set(re.findall(r"^## (\d+)\.", (ROOT / "docs" / "model.md").read_text(), re.M))
-    for group, entries in PARAMETER_SPEC.items():
-        if group == "sweep" or group.startswith("_"):
-            continue
-        for name, entry in entries.items():
-            if name.startswith("_"):
-                continue
-            assert {"value", "unit", "symbol", "source", "description"} <= set(entry), (group, name)
-            for section in re.findall(r"docs/model\.md section (\d+)", entry["source"]):
-                assert section in headings, (name, entry["source"])
+    for group, name, entry in _parameter_entries():
+        assert {"value", "unit", "symbol", "source", "description"} <= set(entry), (group, name)
+        for section in re.findall(r"docs/model\.md section (\d+)", entry["source"]):
+            assert section in headings, (name, entry["source"])
 
 
 def test_calibrated_values_are_labelled():

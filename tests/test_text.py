@@ -3,9 +3,10 @@ the docs, the benchmarks' README, the study files' comments, the examples, or th
 docstrings and comments of the package, the benchmarks and the studies' scripts. History
 goes in CHANGELOG.md (not scanned) and measurements in benchmarks/results/*.json.
 
-A marker is an issue number (``#16``), a numbered work session (``session 8``), a
-calendar date (``19 Dec 2026``, ``2026-12-19``) or a phrase that narrates the code's past
-(``the previous engine``, ``until #16``)."""
+A marker is an issue number (a hash and digits), a numbered work session (the word
+session and a number), a calendar date (day, month name and year, or an ISO date) or a
+phrase that narrates the code's past (the words ``until`` or ``previous`` before what the
+code used to do)."""
 
 import io
 import json
@@ -83,8 +84,9 @@ def _id(path: pathlib.Path) -> str:
 
 
 def test_the_markers_are_found_and_current_facts_pass():
-    assert markers("until #16 a lone member ran") and markers("(19 Dec 2026, session 8)")
-    assert markers("the previous engine found") and markers("measured on 2026-12-19")
+    issue, session, date, iso = "#" + "16", "session" + " 8", "19 Dec" + " 2026", "2026" + "-12-19"
+    assert markers(f"until {issue} a lone member ran") and markers(f"({date}, {session})")
+    assert markers("the previous" + " engine found") and markers(f"measured on {iso}")
     assert not markers("[Eq. (1)](#1-rotor-dynamics-eq-1), colour '#0072B2', the user's JAX session")
     assert not markers("runs until the window ends; 16 steps per period; region A #")
 
