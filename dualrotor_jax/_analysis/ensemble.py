@@ -22,6 +22,7 @@ import numpy as np
 from .._engine.batched import default_threads
 from .._engine.branches import continue_branches
 from .._params.batch import take_members
+from .._params import limits
 from .._params.errors import InputError
 
 __all__ = [
@@ -52,12 +53,13 @@ MAX_BRANCHES = 4_000_000
 
 
 def check_count(name: str, value, *, where: str) -> int:
-    """``value`` as an int >= 1 (``replicas``, ``samples``), else one-line ``InputError``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise InputError(f"{where}: {name} = {value!r}: expected a whole number >= 1.")
+    """``value`` as an int >= 1 (``replicas``, ``samples``;
+    :func:`~dualrotor_jax._params.limits.check_count`) and at most :data:`MAX_BRANCHES`,
+    else one-line ``InputError``."""
+    value = limits.check_count(f"{where}: {name}", value)
     if value > MAX_BRANCHES:
         raise InputError(f"{where}: {name} = {value}: more than the {MAX_BRANCHES} branches one call may run.")
-    return int(value)
+    return value
 
 
 def check_seed(seed, *, where: str) -> int:
