@@ -248,7 +248,8 @@ def basin_picture(config, samples: int, seed: int, base, step: float = 5.0):
         down, up = (float(intervals(j, n)[1][0]) for n in ("omega_down", "omega_up"))
         if math.isfinite(down) and math.isfinite(up):
             speeds.extend(np.arange(step * math.floor((down - 10) / step), up + 10 + step / 2, step))
-    return dj.basin_stability(dj.default_params(), np.unique(speeds), samples=samples, seed=seed, config=config)
+    return dj.basin_stability(dj.default_params(), np.unique(speeds), samples=samples, seed=seed, config=config,
+                              progress=True)
 
 
 def _verdict_class(holds: str) -> str:
@@ -298,7 +299,7 @@ def _refine(tree, args):
         return dj.load(args.refined)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        refined_tree = dj.refine_jumps(tree, args.resolution, replicas=args.replicas, seed=args.seed)
+        refined_tree = dj.refine_jumps(tree, args.resolution, replicas=args.replicas, seed=args.seed, progress=True)
     if args.refined:
         dj.save(refined_tree, args.refined)
     return refined_tree

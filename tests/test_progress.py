@@ -23,7 +23,7 @@ from dualrotor_jax._engine.schedule import WINDOWS, make_schedule
 from dualrotor_jax._engine.speed_scan import member_sweep, speed_outputs
 from dualrotor_jax._engine.orders import tracked_orders
 from dualrotor_jax._params.batch import as_batch
-from dualrotor_jax._study import progress as study_progress
+from dualrotor_jax import _progress as study_progress
 
 SPEEDS = [400.0, 450.0, 500.0]
 CHEAP = dj.SweepConfig(settle_time=0.1, record_revolutions=5)
@@ -147,3 +147,44 @@ def test_cli_quiet_and_verbose(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "dualrotor: dynamics: 1 chunk(s) of 2 members" in err and f"dualrotor: wrote {tmp_path / 'v.h5'}" in err
     assert not logging.getLogger("dualrotor_jax").handlers[1:]  # the CLI's handler is gone again
+
+
+def _run_lines(text: str, desc: str) -> list[str]:
+    return [line for line in text.splitlines() if line.startswith(f"{desc}:")]
+
+
+def _steps_shown(lines: list[str], desc: str, total: int) -> list[int]:
+    pattern = re.compile(rf"{desc}: (\d+)/{total} speed steps \(")
+    return [int(m.group(1)) for m in map(pattern.match, lines) if m]
+
+
+def test_basin_stability_shows_the_sweep_then_the_samples(monkeypatch, compiled_programs):
+    """Off a terminal: the reference sweep's lines, then the samples' (their blocks on
+    two threads): a start line with the estimate, the count, a done line; the numbers
+    are those of the run without progress."""
+    monkeypatch.setattr(study_progress, "LINE_INTERVAL_S", 0.0)
+    run = lambda progress: dj.basin_stability(dj.default_params(), SPEEDS, samples=4, config=CHEAP,  # noqa: E731
+                                              threads=2, progress=progress)
+    result, text = _captured(lambda: run(True), monkeypatch, notebook=False)
+    assert re.search(r"^sweep: 6/6 speed steps, done in \d+ s", text, re.M), text
+    lines = _run_lines(text, "basin samples")
+    assert re.match(r"basin samples: 2 chunk\(s\) of 12 members x 1 speed steps, estimated \d+", lines[0]), text
+    assert re.match(r"basin samples: 2/2 speed steps, done in \d+ s", lines[-1]), text
+    assert text.index("sweep: 6/6") < text.index("basin samples: 2 chunk")
+    xr.testing.assert_equal(result, run(False))
+
+
+def test_operating_point_counts_its_path_and_windows(monkeypatch, compiled_programs):
+    """``analyze_point`` on both branches at the middle of three speeds: the path
+    visits 4 speeds (up to the top and back, its last visit replaced by the window),
+    then 2 recorded windows: 6 steps, counted up segment by segment."""
+    monkeypatch.setattr(study_progress, "LINE_INTERVAL_S", 0.0)
+    run = lambda progress: dj.analyze_point(dj.default_params(), 450.0, speeds=SPEEDS, branch="both",  # noqa: E731
+                                            revolutions=15, config=CHEAP, progress=progress)
+    result, text = _captured(lambda: run(True), monkeypatch, notebook=False)
+    lines = _run_lines(text, "operating point")
+    assert re.match(r"operating point: 1 chunk\(s\) of 1 members x 6 speed steps, estimated \d+", lines[0]), text
+    done = _steps_shown(lines, "operating point", 6)
+    assert len(set(done)) > 2 and done == sorted(done) and done[-1] == 6, text
+    assert re.match(r"operating point: 6/6 speed steps, done in \d+ s", lines[-1]), text
+    xr.testing.assert_equal(result, run(False))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import dualrotor_jax as dj
 from dualrotor_jax._engine.config import SweepConfig
@@ -280,9 +281,11 @@ def test_an_ensemble_carries_its_interval_seed_and_size(replicated):
         np.testing.assert_array_equal(replicated[f"omega_{d}_deterministic"].values, spread <= 2.0)
 
 
-def test_the_branches_split_over_threads_are_the_batch_run_at_once(short_sweep):
-    """The ensemble's threaded run (equal shards, the last padded) gives every branch
-    bitwise what one batch gives it."""
+def test_the_branches_split_over_threads_are_the_batch_run_at_once(short_sweep, monkeypatch):
+    """The ensemble's threaded run (equal blocks, the last padded; two per thread where
+    a block holds at most two branches) gives every branch bitwise what one batch
+    gives it."""
+    from dualrotor_jax._analysis import ensemble
     from dualrotor_jax._analysis.ensemble import perturbed_starts, run_branches
     from dualrotor_jax._engine.config import member_schedule
 
@@ -294,8 +297,29 @@ def test_the_branches_split_over_threads_are_the_batch_run_at_once(short_sweep):
     windows = member_schedule(SHORT, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o)
     schedules = {"speeds": np.tile(speeds, (5, 1)), **{k: w.T for k, w in zip(("n_settle", "dt_settle", "n_record", "dt_record"), windows)}}
     one, split = run_branches(batch, schedules, starts, SHORT, threads=1), run_branches(batch, schedules, starts, SHORT, threads=2)
+    monkeypatch.setattr(ensemble, "BLOCK_BRANCHES", 2)
+    np.testing.assert_array_equal(ensemble._blocks(5, 2), [[0, 1], [2, 3], [4, 4], [4, 4]])
+    blocks = run_branches(batch, schedules, starts, SHORT, threads=2)
     for name in ("dynamic_load", "end_state", "status"):
         np.testing.assert_array_equal(split[name], one[name], err_msg=name)
+        np.testing.assert_array_equal(blocks[name], one[name], err_msg=name)
+
+
+def test_an_ensemble_shows_its_progress(short_sweep, replicated, monkeypatch, capsys):
+    """Off a terminal the replicated refinement states its estimate, counts the fine
+    speeds of its blocks and ends with a done line; its numbers are those without."""
+    import re
+
+    from dualrotor_jax import _progress
+
+    monkeypatch.setattr(_progress, "LINE_INTERVAL_S", 0.0)
+    shown = dj.refine_jumps(short_sweep, 2.0, replicas=3, seed=7, progress=True)
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("refine jumps:")]
+    assert re.match(r"refine jumps: \d+ chunk\(s\) of \d+ members x \d+ speed steps, estimated \d+", lines[0]), lines
+    total = int(re.search(r"x (\d+) speed steps", lines[0]).group(1)) * int(lines[0].split()[2])
+    assert re.match(rf"refine jumps: {total}/{total} speed steps, done in \d+ s", lines[-1]), lines
+    assert len(lines) > 3  # lines between: the segments' steps
+    xr.testing.assert_equal(shown, replicated)
 
 
 @pytest.mark.parametrize("bad", [0, -3, 2.5, True, 10**9])

@@ -158,7 +158,7 @@ def _locate(job: dict, values: np.ndarray, start_value: float, jump_rtol: float,
 
 
 def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, replicas: int = 1, seed: int = 0,
-                 var: str = "dynamic_load", config: SweepConfig | None = None,
+                 var: str = "dynamic_load", config: SweepConfig | None = None, progress: bool = False,
                  **jump_options) -> xr.Dataset | xr.DataTree:
     """The jumps of :func:`find_jumps`, with their speeds resolved to ``resolution``.
 
@@ -190,6 +190,10 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, replicas
         The dynamic variable whose jumps are refined (default ``"dynamic_load"``, N).
     config : SweepConfig, optional
         Windows of the fine speeds; default: the solver settings the result records.
+    progress : bool
+        Progress on stderr (:mod:`dualrotor_jax._progress`): the compile, then the
+        fine speeds of the continuations with an ETA; a bar on a terminal and in
+        Jupyter, else lines at least every 30 s (default off).
     **jump_options
         Passed to :func:`find_jumps` (``rtol``, ``atol``, ``jump_speed``, ``regions``, ...).
 
@@ -222,7 +226,7 @@ def refine_jumps(ds: xr.Dataset | xr.DataTree, resolution="1 rad/s", *, replicas
     jobs = [(name, job) for name, plan in plans.items() for job in plan["jobs"]]
     if jobs:
         check_memory(len(jobs) * replicas, max(j["speeds"].size for _, j in jobs), where="refine_jumps")
-    outs = _run_jobs(jobs, plans, var, replicas, seed) if jobs else []
+    outs = _run_jobs(jobs, plans, var, replicas, seed, progress) if jobs else []
     ensemble = {"replicas": replicas, "seed": seed, "perturbation_of_delta0": PERTURBATION}
     results, unresolved = {}, 0
     for name in nodes:
@@ -300,7 +304,7 @@ def _plan(ds: xr.Dataset, resolution: float, var: str, config, jump_options) -> 
             "jump_speed": jump_speed}
 
 
-def _run_jobs(jobs: list, plans: dict, var: str, replicas: int, seed: int) -> list[list[dict]]:
+def _run_jobs(jobs: list, plans: dict, var: str, replicas: int, seed: int, progress: bool) -> list[list[dict]]:
     """Every replica of every job of every dataset in one batch (replicas of a job side
     by side); per job, its replicas' outputs."""
     members = [plans[n]["members"][j["member"]] for n, j in jobs]
@@ -310,7 +314,8 @@ def _run_jobs(jobs: list, plans: dict, var: str, replicas: int, seed: int) -> li
                                (seed, j["member"], j["region"], j["direction"])) for (_, j), m in zip(jobs, members)]
     rows = np.repeat(np.arange(len(jobs)), replicas)
     params = stack_params([members[i] for i in rows])
-    out = run_branches(params, {k: v[rows] for k, v in schedules.items()}, np.concatenate(starts), config)
+    out = run_branches(params, {k: v[rows] for k, v in schedules.items()}, np.concatenate(starts), config,
+                       progress=progress, desc="refine jumps")
     return [[{"status": out["status"][i * replicas + r], var: out[var][i * replicas + r]} for r in range(replicas)]
             for i in range(len(jobs))]
 

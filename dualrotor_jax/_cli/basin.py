@@ -74,7 +74,8 @@ def run_basin(args) -> int:
         check_output_path(args.output)  # before the run, not after it
     speeds = study.speeds if args.speeds is None else parse_speeds(args.speeds)
     params = study if study.axes else study.base
-    ds = basin_stability(params, speeds, samples=args.samples, seed=args.seed, config=study.config)
+    ds = basin_stability(params, speeds, samples=args.samples, seed=args.seed, config=study.config,
+                         progress=not args.quiet)
     for line in basin_lines(ds):
         print(line)
     if args.output:

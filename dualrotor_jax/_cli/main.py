@@ -100,9 +100,10 @@ def _replicas(value) -> int:
     return 1 if value is None else value
 
 
-def _jump_lines(head: str, ds, resolution: float | None, replicas: int = 1) -> list[str]:
+def _jump_lines(head: str, ds, resolution: float | None, replicas: int = 1, progress: bool = False) -> list[str]:
     """The jump table of a result's dynamic load, refined where ``resolution`` is given
-    (over ``replicas`` perturbed continuations: medians and 5-95 % intervals)."""
+    (over ``replicas`` perturbed continuations: medians and 5-95 % intervals; with
+    the refinement's progress on stderr where ``progress``)."""
     from .._analysis.ensemble import replicated_jump_lines
     from .._analysis.jump_report import format_jump_frame, jump_frame
     from .._analysis.jumps import find_jumps
@@ -114,17 +115,18 @@ def _jump_lines(head: str, ds, resolution: float | None, replicas: int = 1) -> l
     elif replicas > 1:
         lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s over {replicas} replicas "
                  "(median [5 %, 95 %]):"]
-        return lines + ["  " + line for line in replicated_jump_lines(refine_jumps(ds, resolution, replicas=replicas))]
+        return lines + ["  " + line for line in replicated_jump_lines(
+            refine_jumps(ds, resolution, replicas=replicas, progress=progress))]
     else:
         lines = [f"{head}jumps of the dynamic load, refined to {resolution:g} rad/s (+- the uncertainty columns):"]
-        jumps = refine_jumps(ds, resolution)
+        jumps = refine_jumps(ds, resolution, progress=progress)
     table = format_jump_frame(jump_frame(jumps, skip_empty=True))
     return lines + ["  " + line for line in table.splitlines()]
 
 
-def _summary_lines(result, resolution: float | None = None, replicas: int = 1) -> list[str]:
+def _summary_lines(result, resolution: float | None = None, replicas: int = 1, progress: bool = False) -> list[str]:
     """A compact description of a result: dims, grid, failures, jumps (refined to
-    ``resolution`` rad/s where given)."""
+    ``resolution`` rad/s where given, with its progress on stderr where ``progress``)."""
     from .._results.display import display_unit
     import numpy as np
     import xarray as xr
@@ -170,7 +172,7 @@ def _summary_lines(result, resolution: float | None = None, replicas: int = 1) -
             else:
                 lines.append(f"{head}status: all points ok")
         if "dynamic_load" in ds:
-            lines.extend(_jump_lines(head, ds, resolution, replicas))
+            lines.extend(_jump_lines(head, ds, resolution, replicas, progress))
     return lines
 
 
@@ -215,7 +217,7 @@ def _cmd_run(args) -> int:
         study = study.replace(speeds=parse_speeds(args.speeds))
     out = check_output_path(args.output if args.output is not None else default_output(study.name), side_files=True)
     check_not_an_input(out, [args.study])
-    progress = sys.stderr.isatty() and not (args.no_progress or args.quiet)
+    progress = not (args.no_progress or args.quiet)  # a bar on a terminal, else lines
     if args.threads is not None and args.threads < 1:
         raise CLIError(f"--threads {args.threads}: expected a whole number >= 1.")
     if args.plot:
@@ -248,7 +250,8 @@ def _cmd_run(args) -> int:
         if executor is not None:
             executor.close()
     print(f"wrote {out}")
-    for line in [] if args.quiet else _summary_lines(result, study.jump_resolution, study.jump_replicas):
+    for line in [] if args.quiet else _summary_lines(result, study.jump_resolution, study.jump_replicas,
+                                                              progress):
         print(line)
     if args.plot:
         for p in plot_result(result, list(study.plot_vars), args.plot, stem=figure_stem(result, study.name)):
@@ -302,7 +305,7 @@ def _cmd_info(args) -> int:
         print("not verified (--no-verify): the data may be damaged or edited")
     kind = result_kind(result)
     replicas = _replicas(args.replicas)
-    lines = _summary_lines(result, resolution, replicas) if kind in ("sweep", "study") else other_summary(result, kind)
+    lines = _summary_lines(result, resolution, replicas, not args.quiet) if kind in ("sweep", "study") else other_summary(result, kind)
     for line in lines:
         print(line)
     return 0
@@ -349,7 +352,8 @@ def build_parser() -> argparse.ArgumentParser:
                      "dualrotor_jax.refine_jumps); overrides the study's [jumps] resolution")
     run.add_argument("--replicas", metavar="N", type=int, help="refine each jump N times from perturbed states: medians "
                      "and 5-95 %% intervals; overrides the study's [jumps] replicas")
-    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--no-progress", action="store_true",
+                     help="no progress (a bar on a terminal, else a line at least every 30 s, on stderr)")
     run.add_argument("--threads", type=int, metavar="N", help="threads integrating in this process, one chunk each, or a chunk's members split over them (default: every core it may use)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
@@ -393,7 +397,7 @@ def _add_global_options(parser: argparse.ArgumentParser) -> None:
     subcommand. Defaults are suppressed so that a value given on one side is not
     reset by the other; :func:`parse_args` fills them in."""
     quiet = argparse.SUPPRESS
-    parser.add_argument("-q", "--quiet", action="store_true", default=quiet, help="no progress bars and no summary")
+    parser.add_argument("-q", "--quiet", action="store_true", default=quiet, help="no progress and no summary")
     parser.add_argument("-v", "--verbose", action="count", default=quiet,
                         help="log what runs and how long it takes (-vv: per chunk)")
     parser.add_argument("--debug", action="store_true", default=quiet, help="show the full traceback of a refusal")

@@ -113,7 +113,7 @@ def _starts(batch: Params, speeds: np.ndarray, samples: int, seed: int, box: np.
 
 def basin_stability(params, speeds, samples: int | None = None, seed: int = 0, initial_states=None,
                     config: SweepConfig | None = None, *, box=None, rtol: float = MATCH_RTOL,
-                    threads: int | None = None) -> xr.Dataset:
+                    threads: int | None = None, progress: bool = False) -> xr.Dataset:
     """The probability of each branch at each speed, from many start states.
 
     Parameters
@@ -140,6 +140,9 @@ def basin_stability(params, speeds, samples: int | None = None, seed: int = 0, i
         Match tolerance of the classification (:mod:`~dualrotor_jax._analysis.basin`).
     threads : int, optional
         Threads the samples are split over (default: every core). Results do not depend on it.
+    progress : bool
+        Progress on stderr (:mod:`dualrotor_jax._progress`) of the reference sweep,
+        then of the samples (default off).
 
     Returns
     -------
@@ -168,12 +171,13 @@ def basin_stability(params, speeds, samples: int | None = None, seed: int = 0, i
     batch = stack_params(members)
     check_physics(batch)
     schedule = make_schedule(batch, speeds, config)  # (speeds, members): also checks the windows
-    reference = sweep(batch, speeds, config=config, thermal=False, threads=threads)
+    reference = sweep(batch, speeds, config=config, thermal=False, threads=threads, progress=progress)
     starts = _starts(batch, speeds, samples, seed, box, given)
     m, k = np.meshgrid(np.arange(len(members)), np.arange(speeds.size), indexing="ij")
     rows_m, rows_k = np.repeat(m.ravel(), samples), np.repeat(k.ravel(), samples)
     sched = {"speeds": speeds[rows_k][:, None], **{w: np.asarray(schedule[w])[rows_k, rows_m][:, None] for w in WINDOWS}}
-    out = run_branches(take_members(batch, rows_m), sched, starts.reshape(-1, N_STATE + 3), config, threads=threads)
+    out = run_branches(take_members(batch, rows_m), sched, starts.reshape(-1, N_STATE + 3), config, threads=threads,
+                       progress=progress, desc="basin samples")
     shape = (len(members), speeds.size, samples)
     result = {name: out[name][:, 0].reshape(shape) for name in FEATURES + ("window_variation", "status")}
     ds = _dataset(result, reference, rtol)

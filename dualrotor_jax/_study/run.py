@@ -37,7 +37,7 @@ from .assemble import study_attrs, view_dataset
 from .definition import StudyDefinition, define_study
 from .executor import resolve_executor
 from .output import StudyOutput, check_run_options
-from .progress import StudyProgress, integration_estimate
+from .._progress import StudyProgress, integration_estimate
 from .plan import StudyPlan, chunk_lengths, plan_study
 
 __all__ = ["run_study", "integrate_members", "n_chunks"]
@@ -192,7 +192,7 @@ def run_study(
         Members integrated per compiled call (bounds memory).
     progress : bool, optional
         Progress bars on stderr: the compile, then every speed of every chunk with
-        an ETA from the integration alone (:mod:`._study.progress`); default off.
+        an ETA from the integration alone (:mod:`dualrotor_jax._progress`); default off.
     thermal_method : {"direct", "gauss-seidel"}
         Solver of the thermal network.
     name, description : str

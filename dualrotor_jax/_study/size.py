@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._engine.rates import member_step_rate
 from .._engine.schedule import make_schedule
 from .._params.batch import stack_params
 from .._params.errors import InputError
@@ -70,20 +71,9 @@ def check_size(mode: str, axes: Sequence[StudyAxis], n_speeds: int) -> tuple[int
     return members, thermal
 
 
-#: Engine rates the estimate assumes, in member-steps/s per thread with every thread
-#: busy, by members per thread ``((members, rate), ...)``, interpolated log-log between
-#: the entries (a larger batch per thread integrates faster per member). They are set
-#: on the slow side, so that the estimate errs long; ``benchmarks/ci.py`` measures the
-#: engine's actual rates.
-_RATES = ((1, 3.8e5), (10, 7.5e5), (64, 9.5e5), (512, 1.05e6))
 #: Seconds allowed for compiling the engine, once per process and cold (a shape
 #: compiled before loads from the compilation cache much faster).
 _COMPILE_S = 20.0
-
-
-def _rate(members_per_thread: float) -> float:
-    sizes, rates = zip(*_RATES)
-    return float(np.exp(np.interp(np.log(max(1.0, members_per_thread)), np.log(sizes), np.log(rates))))
 
 
 def _seconds(n_chunks: int, size: int, threads: int, member_steps_per_member: float) -> float:
@@ -92,10 +82,10 @@ def _seconds(n_chunks: int, size: int, threads: int, member_steps_per_member: fl
     ``threads`` chunks, one per thread, and a last round of fewer chunks split over
     all threads."""
     full, rest = divmod(n_chunks, threads)
-    seconds = full * size * member_steps_per_member / _rate(size)
+    seconds = full * size * member_steps_per_member / member_step_rate(size)
     if rest:
         per_thread = -(-rest * size // min(threads, rest * size))
-        seconds += per_thread * member_steps_per_member / _rate(per_thread)
+        seconds += per_thread * member_steps_per_member / member_step_rate(per_thread)
     return seconds
 
 

@@ -17,7 +17,7 @@ from .._engine.x64 import float64
 from .._params.batch import as_batch, take_members
 from .._results.dataset import sweep_dataset
 from .._thermal.response import thermal_dataset
-from .progress import StudyProgress, integration_estimate
+from .._progress import StudyProgress, integration_estimate
 
 __all__ = ["sweep"]
 
@@ -45,7 +45,7 @@ def sweep(
         ``$DUALROTOR_THREADS``, else every core the process may use). Results do not
         depend on it.
     progress : bool
-        Progress on stderr (:mod:`dualrotor_jax._study.progress`): the compile, then
+        Progress on stderr (:mod:`dualrotor_jax._progress`): the compile, then
         the speeds of the run-up and run-down with an ETA from the integration alone;
         a bar on a terminal and in Jupyter, else lines at least every 30 s
         (default off).

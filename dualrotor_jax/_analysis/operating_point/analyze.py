@@ -15,7 +15,8 @@ from ..._params.groups import Params
 from ..._params.spec import default_speeds
 from .classify import ClassifierOptions, classify_recording
 from .dataset import concat_branches, operating_point_dataset
-from .driver import RecordedWindow, Recording, branch_carries, plan_recorded_window, record_window
+from ..._progress import StudyProgress, integration_seconds
+from .driver import RecordedWindow, Recording, branch_carries, path_order, plan_recorded_window, record_window
 from .signals import SPECTRAL_SIGNALS
 from .spectrum import LineOptions, line_spectrum
 from .statistics import block_statistics, signal_variances, window_statistics
@@ -94,6 +95,16 @@ def _analyse_branch(params: Params, config: SweepConfig, branch: str, speeds: np
     )
 
 
+def _progress(enabled: bool, schedule: tuple, i: int, branch: str, window: RecordedWindow) -> StudyProgress:
+    """The progress of the continuation to speed ``i`` of ``schedule`` on ``branch``
+    (one step per visited speed) and of the recorded window of each branch."""
+    order, visits = path_order(schedule[0].size, i, branch)
+    path = order[:-1]
+    member_steps = (schedule[1][path] + schedule[3][path]).sum() + len(visits) * (window.n_settle + window.n_steps)
+    return StudyProgress(1, path.size + len(visits), enabled=enabled, desc="operating point", members=1,
+                         estimate_s=integration_seconds(member_steps, 1, 1) if enabled else None)
+
+
 @float64
 def analyze_point(
     params: Params,
@@ -111,6 +122,7 @@ def analyze_point(
     max_lines: int = 16,
     period_tol: float = 0.02,
     quasi_fraction: float = 0.99,
+    progress: bool = False,
 ) -> xr.Dataset:
     """The response at one LP speed on one branch, recorded and analysed (Figs. 5-8).
 
@@ -144,6 +156,10 @@ def analyze_point(
         spectral floor (-), number of lines kept.
     period_tol, quasi_fraction :
         Classifier thresholds (see :func:`classify_response`).
+    progress : bool
+        Progress on stderr (:mod:`dualrotor_jax._progress`): the compile, then the
+        speeds of the continuation and the recorded window(s), with an ETA; a bar on
+        a terminal and in Jupyter, else lines at least every 30 s (default off).
 
     Returns
     -------
@@ -175,8 +191,10 @@ def analyze_point(
                                   duration=duration, revolutions=revolutions, save_every=save_every)
     lines = LineOptions(max_order, line_threshold, line_prominence, max_lines)
     classifier = ClassifierOptions(period_tol, quasi_fraction)
-    results = [
-        _analyse_branch(params, config, name, speeds, window, record_window(params, carry, window), lines, classifier)
-        for name, carry in branch_carries(params, schedule, i, branch, config.amplitude_bound).items()
-    ]
+    with _progress(progress, schedule, i, branch, window) as bar:
+        recordings = {name: record_window(params, carry, window, progress=bar)
+                      for name, carry in branch_carries(params, schedule, i, branch, config.amplitude_bound,
+                                                        progress=bar).items()}
+    results = [_analyse_branch(params, config, name, speeds, window, recording, lines, classifier)
+               for name, recording in recordings.items()]
     return results[0] if len(results) == 1 else concat_branches(results)

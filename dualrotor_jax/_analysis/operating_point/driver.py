@@ -177,6 +177,16 @@ def _program(name: str, fn, params: Params, args: tuple, static, programs, repor
     return lambda p, *rest: compiled(jax.tree.leaves(p), *rest)
 
 
+def path_order(n: int, i: int, branch: str) -> tuple[np.ndarray, dict]:
+    """``(order, visits)``: the indices of the ``n`` sweep speeds the continuation to
+    speed ``i`` visits on ``branch`` (``"up"``, ``"down"``, ``"both"``), in order,
+    and where in ``order`` each branch reaches the operating point."""
+    if branch == "up":
+        return np.arange(i + 1), {"up": i}
+    order = np.concatenate([np.arange(n), np.arange(n - 1, i - 1, -1)])
+    return order, {"up": i, "down": order.size - 1} if branch == "both" else {"down": order.size - 1}
+
+
 def branch_carries(params: Params, schedule, i: int, branch: str, amplitude_bound: float, *,
                    progress: Reporter | None = None, programs: ProgramRegistry | None = None) -> dict:
     """The continuation carries ``(state, phases, status)`` with which each branch
@@ -186,12 +196,7 @@ def branch_carries(params: Params, schedule, i: int, branch: str, amplitude_boun
     point's last visit is left out: the recorded window takes its place. The path
     runs in segments (:mod:`~dualrotor_jax._engine.segments`); ``progress`` hears of
     each segment's speed steps."""
-    n = schedule[0].size
-    if branch == "up":
-        order, visits = np.arange(i + 1), {"up": i}
-    else:
-        order = np.concatenate([np.arange(n), np.arange(n - 1, i - 1, -1)])
-        visits = {"up": i, "down": order.size - 1} if branch == "both" else {"down": order.size - 1}
+    order, visits = path_order(schedule[0].size, i, branch)
     path = tuple(np.asarray(s, np.float64)[order[:-1]] for s in schedule)
     n_max = int(params.bearing.Nb)
     start = _program("point_start", lambda p: start_state(p, n_max), params, (), (n_max,), programs, progress)
@@ -250,17 +255,21 @@ class Recording:
         return signals
 
 
-def record_window(params: Params, carry, window: RecordedWindow, *, programs: ProgramRegistry | None = None) -> Recording:
-    """Settle and record ``window`` from the continuation's ``carry``."""
+def record_window(params: Params, carry, window: RecordedWindow, *, progress: Reporter | None = None,
+                  programs: ProgramRegistry | None = None) -> Recording:
+    """Settle and record ``window`` from the continuation's ``carry``; ``progress``
+    hears of the compile and, at the end, of one speed step."""
     n_max = int(params.bearing.Nb)
     args = (tuple(carry), *(np.float64(x) for x in (window.speed, window.n_settle, window.dt_settle, window.n_steps,
                                                    window.dt)), window.save_tau, window.hp_tau)
     # XLA's default options: its bearing force over the saved states (one reduction
     # over thousands of samples) is summed by YNNPACK, as the analysis defines it
     run = _program("point_window", lambda p, *a: _settle_and_record(p, *a, n_max=n_max), params, args, (n_max,),
-                   programs, options=None)
+                   programs, progress, options=None)
     ys, ys_hp, Fx, Fy, n_c, failed = run(params, *args)
     ys = np.asarray(ys)
+    if progress is not None:
+        progress.speeds_done(1)
     status = int(carry[2]) | (int(Status.SOLVER_FAILED) if bool(failed) else 0)
     if not np.all(np.isfinite(ys)):
         status |= int(Status.NONFINITE)

@@ -1,9 +1,10 @@
-"""Progress of sweeps, studies, refinements and operating points, and their log lines.
+"""Progress of sweeps, studies, refinements, basin-stability runs and operating points,
+and their log lines.
 
 A run shows two phases: the compile of its programs (once per shape; a shape
 compiled before loads from the cache in about a second), then the integration, one
 step per speed and direction of every chunk, reported by the engine after each
-segment of the speed scan (:mod:`.._engine.segments`). The integration's rate and
+segment of the speed scan (:mod:`._engine.segments`). The integration's rate and
 ETA are those of the integration alone. Chunks run on Dask workers advance by whole
 chunks.
 
@@ -32,9 +33,11 @@ import time
 
 import numpy as np
 
-from .._engine.progress import Reporter
+from ._engine.progress import Reporter
+from ._engine.rates import member_step_rate
 
-__all__ = ["StudyProgress", "bar_class", "in_notebook", "integration_estimate", "LINE_INTERVAL_S"]
+__all__ = ["StudyProgress", "bar_class", "in_notebook", "integration_estimate", "integration_seconds",
+           "LINE_INTERVAL_S"]
 
 #: tqdm's default bar with whole speed counts (reports of shards are fractions).
 _BAR = "{l_bar}{bar}| {n:.0f}/{total_fmt} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
@@ -75,15 +78,19 @@ def bar_class():
     return tqdm
 
 
-def integration_estimate(schedule: dict, threads: int) -> float:
-    """A rough, deliberately long, estimate of the integration time (s) of the
-    members of ``schedule`` (:func:`~dualrotor_jax._engine.schedule.make_schedule`)
-    on ``threads`` threads, from the study size's engine rates."""
-    from .size import _rate
+def integration_seconds(member_steps: float, members: int, threads: int) -> float:
+    """A rough, deliberately long, estimate of the time (s) ``member_steps`` RK4 steps
+    of ``members`` members take on ``threads`` threads, at the engine rates of
+    :data:`~dualrotor_jax._engine.rates.RATES`."""
+    threads = max(1, min(int(threads), int(members)))
+    return float(member_steps / (threads * member_step_rate(members / threads)))
 
+
+def integration_estimate(schedule: dict, threads: int) -> float:
+    """:func:`integration_seconds` of a run-up and run-down of the members of
+    ``schedule`` (:func:`~dualrotor_jax._engine.schedule.make_schedule`)."""
     steps = 2 * (np.asarray(schedule["n_settle"]) + np.asarray(schedule["n_record"])).sum(axis=0)
-    threads = max(1, min(int(threads), steps.size))
-    return float(steps.sum() / (threads * _rate(steps.size / threads)))
+    return integration_seconds(steps.sum(), steps.size, threads)
 
 
 def _duration(seconds: float | None) -> str:
