@@ -108,14 +108,18 @@ def _jobs(coarse: xr.Dataset, last: xr.Dataset, curves, grid_shape: tuple, resol
 
 
 def _schedules(jobs: list[dict], members: list, config: SweepConfig) -> dict:
-    """Fine speeds of every job, padded to one length by repeating the last speed,
-    with the windows of the sweep's step rule for the job's own member (``members``:
-    one parameter set per job)."""
+    """Fine speeds of every job, padded to one length by repeating the last speed
+    with no steps (its outputs are not read), with the windows of the sweep's step
+    rule for the job's own member (``members``: one parameter set per job)."""
     n = max(j["speeds"].size for j in jobs)
     speeds = np.stack([np.concatenate([j["speeds"], np.full(n - j["speeds"].size, j["speeds"][-1])]) for j in jobs])
     # the sweep's own rule and checks, member by member (each job its own speeds)
     each = [make_schedule(m, s, config) for m, s in zip(members, speeds)]
-    return {"speeds": speeds, **{k: np.stack([e[k][:, 0] for e in each]) for k in WINDOWS}}
+    out = {"speeds": speeds, **{k: np.stack([e[k][:, 0] for e in each]) for k in WINDOWS}}
+    padded = np.arange(n)[None, :] >= np.array([j["speeds"].size for j in jobs])[:, None]
+    for k in ("n_settle", "n_record"):
+        out[k] = np.where(padded, 0, out[k])
+    return out
 
 
 def _check_windows(ds: xr.Dataset, batch, var: str, grid_dims: tuple, config: SweepConfig,

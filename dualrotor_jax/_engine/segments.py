@@ -3,7 +3,8 @@ block after block with the state carried from one to the next.
 
 A scan over ``total`` speed steps is cut into blocks of :func:`segment_length` steps
 (a fixed length per run; the last block padded with copies of the last speed's
-schedule, whose outputs are dropped: the carry after the last block is not used).
+schedule that take no RK4 step, whose outputs are dropped: the carry after the last
+block is not used).
 Each block runs through the same compiled program, so a run compiles one segment
 program whatever its number of speeds, and between blocks the host can report
 progress with no callback inside the program. A segment computes exactly what the
@@ -18,7 +19,7 @@ from collections.abc import Callable
 import jax
 import numpy as np
 
-__all__ = ["segment_length", "blocks", "run_segments", "SEGMENTS", "MIN_SEGMENT"]
+__all__ = ["segment_length", "blocks", "run_segments", "SEGMENTS", "MIN_SEGMENT", "STEP_COUNTS"]
 
 #: Segments a scan is cut into, about (fewer where that would make them shorter
 #: than :data:`MIN_SEGMENT` steps).
@@ -28,6 +29,11 @@ SEGMENTS = 16
 #: straight-line program, which XLA may fuse differently from a loop body.
 MIN_SEGMENT = 2
 
+#: Positions of the step counts ``n_settle`` and ``n_record`` in a schedule
+#: ``(omega1, n_settle, dt_settle, n_record, dt_record)``: a padded step has none, so
+#: padding costs no integration.
+STEP_COUNTS = (1, 3)
+
 
 def segment_length(total: int) -> int:
     """Speed steps per segment for a scan of ``total`` steps."""
@@ -35,17 +41,18 @@ def segment_length(total: int) -> int:
 
 
 def blocks(schedule: tuple, length: int, axis: int = 0) -> list[tuple]:
-    """``schedule`` (arrays with the speed steps along ``axis``) cut into blocks of
-    ``length`` steps; the last block padded with copies of the last step."""
+    """``schedule`` (``(omega1, n_settle, dt_settle, n_record, dt_record)``, arrays with
+    the speed steps along ``axis``) cut into blocks of ``length`` steps; the last block
+    padded with copies of the last step with zero step counts (:data:`STEP_COUNTS`)."""
     total = np.shape(schedule[0])[axis]
     n = max(1, -(-total // length))
     padded = []
-    for a in schedule:
+    for k, a in enumerate(schedule):
         a = np.asarray(a)
         ax = axis if a.ndim > axis else 0
         pad = [(0, 0)] * a.ndim
         pad[ax] = (0, n * length - a.shape[ax])
-        padded.append((np.pad(a, pad, mode="edge"), ax))
+        padded.append((np.pad(a, pad, mode="constant") if k in STEP_COUNTS else np.pad(a, pad, mode="edge"), ax))
     return [tuple(np.ascontiguousarray(np.take(a, np.arange(i * length, (i + 1) * length), axis=ax))
                   for a, ax in padded) for i in range(n)]
 
