@@ -48,7 +48,7 @@ def test_wilson_interval_limits_and_coverage():
         assert 0.92 <= coverage <= 0.995, (n, p, coverage)
 
 
-def _double_well(x0, v0, tilt, c=0.25, t_end=40.0, dt=0.01):
+def _double_well(x0, v0, tilt, c=0.25, t_end=40.0, dt=0.02):
     """x'' + c x' - x + x^3 = tilt, classical RK4 over an array of starts; the final x."""
     def f(x, v):
         return v, -c * v + x - x ** 3 + tilt
@@ -75,7 +75,8 @@ def test_a_double_well_gives_its_basins_within_the_wilson_interval(tilt):
     """Starts uniform in [-2, 2]^2 of a damped double well, classified by their settled
     position (+3: positive statistics) onto the two wells: the fraction reaching the
     right well lies within the 95 % interval of the exact basin fraction (1/2 by
-    symmetry; tilted, the fraction of a 200 x 200 grid of starts)."""
+    symmetry; tilted, the fraction of a 120 x 120 grid of starts, which a 200 x 200
+    grid at half the step moves by 5e-4)."""
     rng = np.random.default_rng(11)
     n = 400
     start = rng.uniform(-2.0, 2.0, (2, n))
@@ -88,7 +89,7 @@ def test_a_double_well_gives_its_basins_within_the_wilson_interval(tilt):
     if tilt == 0.0:
         exact = 0.5
     else:
-        g = np.linspace(-2.0, 2.0, 200)
+        g = np.linspace(-2.0, 2.0, 120)
         gx, gv = np.meshgrid(g, g)
         exact = float(np.mean(_double_well(gx.ravel(), gv.ravel(), tilt) > 0.0))
         assert exact > 0.55  # the tilt favours the right well
