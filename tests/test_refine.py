@@ -282,10 +282,10 @@ def test_an_ensemble_carries_its_interval_seed_and_size(replicated):
 
 
 def test_the_branches_split_over_threads_are_the_batch_run_at_once(short_sweep, monkeypatch):
-    """The ensemble's threaded run (equal blocks, the last padded; two per thread where
-    a block holds at most two branches) gives every branch bitwise what one batch
+    """The ensemble's threaded run (equal shards, the last padded; two per thread where
+    a shard holds at most two branches) gives every branch bitwise what one batch
     gives it."""
-    from dualrotor_jax._analysis import ensemble
+    from dualrotor_jax._analysis import shards
     from dualrotor_jax._analysis.ensemble import perturbed_starts, run_branches
     from dualrotor_jax._engine.config import member_schedule
 
@@ -297,12 +297,31 @@ def test_the_branches_split_over_threads_are_the_batch_run_at_once(short_sweep, 
     windows = member_schedule(SHORT, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o)
     schedules = {"speeds": np.tile(speeds, (5, 1)), **{k: w.T for k, w in zip(("n_settle", "dt_settle", "n_record", "dt_record"), windows)}}
     one, split = run_branches(batch, schedules, starts, SHORT, threads=1), run_branches(batch, schedules, starts, SHORT, threads=2)
-    monkeypatch.setattr(ensemble, "BLOCK_BRANCHES", 2)
-    np.testing.assert_array_equal(ensemble._blocks(5, 2), [[0, 1], [2, 3], [4, 4], [4, 4]])
+    monkeypatch.setattr(shards, "BLOCK_BRANCHES", 2)
+    np.testing.assert_array_equal(shards.plan_shards(schedules["n_settle"], schedules["n_record"], 2),
+                                  [[0, 1], [2, 3], [4, 4], [4, 4]])
     blocks = run_branches(batch, schedules, starts, SHORT, threads=2)
     for name in ("dynamic_load", "end_state", "status"):
         np.testing.assert_array_equal(split[name], one[name], err_msg=name)
         np.testing.assert_array_equal(blocks[name], one[name], err_msg=name)
+
+
+def test_shards_hold_every_branch_and_balance_the_threads():
+    """Four jumps of 32 replicas, one with twice the fine speeds of the others: every
+    branch is in a shard, the costliest shards come first, similar branches share a
+    shard, and the threads finish sooner than with the branches cut in their order."""
+    from dualrotor_jax._analysis.shards import _cut, plan_shards, shards_seconds
+
+    lengths = np.repeat([40, 20, 20, 20], 32)
+    steps = np.where(np.arange(40)[None, :] < lengths[:, None], 12_000.0, 0.0)  # (branches, speeds)
+    steps[lengths == 20] *= 1.2  # faster speeds: more steps per window
+    rows = plan_shards(steps, steps, threads=2)
+    assert set(rows.ravel()) == set(range(lengths.size))
+    cost = [shards_seconds(r[None], steps, steps, 1) for r in rows]
+    assert cost == sorted(cost, reverse=True)
+    assert all(np.unique(lengths[r]).size == 1 for r in rows)
+    in_order = _cut(np.arange(lengths.size), 2)
+    assert shards_seconds(rows, steps, steps, 2) < 0.8 * shards_seconds(in_order, steps, steps, 2)
 
 
 def test_an_ensemble_shows_its_progress(short_sweep, replicated, monkeypatch, capsys):

@@ -22,7 +22,8 @@ import numpy as np
 from .._engine.batched import default_threads
 from .._engine.branches import continue_branches
 from .._params.batch import take_members
-from .._progress import StudyProgress, integration_seconds
+from .._progress import StudyProgress
+from .shards import plan_shards, shards_seconds
 from .._params import limits
 from .._params.errors import InputError
 
@@ -51,11 +52,6 @@ _BRANCH_BYTES = 8192
 _SPEED_BYTES = 256
 #: Most branches one call may hold, whatever the memory (a sanity bound).
 MAX_BRANCHES = 4_000_000
-#: Most branches one thread integrates in one compiled call (a shard). Larger runs go
-#: in equal shards, so that progress moves between them and a shard's memory stays
-#: small; the engine's rate at this batch is within a few per cent of its largest
-#: batches'.
-BLOCK_BRANCHES = 256
 
 
 def check_count(name: str, value, *, where: str) -> int:
@@ -137,32 +133,25 @@ def wilson_interval(successes, trials, z: float = Z95) -> tuple[np.ndarray, np.n
     return np.where(n > 0, lo, np.nan), np.where(n > 0, hi, np.nan)
 
 
-def _blocks(n: int, threads: int) -> np.ndarray:
-    """Rows ``(blocks, per)`` of ``n`` branches: a multiple of ``threads`` equal blocks of
-    at most :data:`BLOCK_BRANCHES`, the last padded with copies of the last branch."""
-    n_blocks = threads * -(-n // (threads * BLOCK_BRANCHES))
-    per = -(-n // n_blocks)
-    return np.minimum(np.arange(per * n_blocks), n - 1).reshape(n_blocks, per)
-
-
 def run_branches(params, schedules: dict, states: np.ndarray, config, *, threads: int | None = None,
                  progress: bool = False, desc: str = "branches") -> dict:
     """:func:`~dualrotor_jax._engine.branches.continue_branches` over the branches,
-    in equal blocks (:func:`_blocks`) run on ``threads`` threads (default: every core
-    the process may use); outputs ``(branches, speeds, ...)`` as one call would give
-    them, bitwise (a branch's result does not depend on its batch). ``progress``:
-    a :class:`~dualrotor_jax._progress.StudyProgress` named ``desc`` (the compile,
-    then each block's speeds, with an ETA)."""
+    in equal shards of similar branches (:func:`~.shards.plan_shards`) run on
+    ``threads`` threads (default: every core the process may use); outputs
+    ``(branches, speeds, ...)`` as one call would give them, bitwise (a branch's
+    result does not depend on its shard). ``progress``: a
+    :class:`~dualrotor_jax._progress.StudyProgress` named ``desc`` (the compile, then
+    each shard's speeds, with an ETA)."""
     (n,) = params.batch_shape
-    n_max = int(np.max(params.bearing.Nb))  # the whole batch's roller padding in every block
+    n_max = int(np.max(params.bearing.Nb))  # the whole batch's roller padding in every shard
     threads = max(1, min(default_threads() if threads is None else int(threads), n))
-    rows = _blocks(n, threads)
-    steps = np.asarray(schedules["n_settle"]) + np.asarray(schedules["n_record"])
+    n_settle, n_record = (np.asarray(schedules[k]) for k in ("n_settle", "n_record"))
+    rows = plan_shards(n_settle, n_record, threads)
     x64 = jax.config.read("jax_enable_x64")
-    bar = StudyProgress(rows.shape[0], np.shape(steps)[1], enabled=progress, desc=desc, members=n,
-                        estimate_s=integration_seconds(steps.sum(), n, threads) if progress else None)
+    bar = StudyProgress(rows.shape[0], n_settle.shape[1], enabled=progress, desc=desc, members=n,
+                        estimate_s=shards_seconds(rows, n_settle, n_record, threads) if progress else None)
 
-    def block(idx):
+    def shard(idx):
         with jax.enable_x64(x64):
             out = continue_branches(take_members(params, idx), {k: np.asarray(v)[idx] for k, v in schedules.items()},
                                     np.asarray(states)[idx], config, n_max=n_max, progress=bar)
@@ -171,11 +160,17 @@ def run_branches(params, schedules: dict, states: np.ndarray, config, *, threads
 
     with bar:
         if rows.shape[0] == 1:
-            outs = [block(rows[0])]
+            outs = [shard(rows[0])]
         else:
             with ThreadPoolExecutor(threads, thread_name_prefix="dualrotor-ensemble") as pool:
-                outs = list(pool.map(block, rows))
-    return {k: np.concatenate([o[k] for o in outs])[:n] for k in outs[0]}
+                outs = list(pool.map(shard, rows))  # handed out in order: costliest first
+    result = {}
+    for k in outs[0]:
+        stacked = np.concatenate([o[k] for o in outs])
+        out = np.empty((n,) + stacked.shape[1:], stacked.dtype)
+        out[rows.ravel()] = stacked  # a padded copy writes its branch's own result again
+        result[k] = out
+    return result
 
 
 def interval_text(q05: float, median: float, q95: float) -> str:
