@@ -11,7 +11,8 @@ of wall time, compile excluded where a second call is timed):
   of the defaults (its reference sweep's steps counted too); cold (with compiles)
   and warm;
 - ``refine``: ``dj.refine_jumps(main, "1 rad/s", replicas=--replicas)`` of the main
-  job (the default sweep over 400-1400 rad/s, whose own time is reported apart), cold.
+  job (the default sweep over 400-1400 rad/s, whose own time is reported apart); cold
+  and warm.
 
 The ratios ``basin / sweep`` and ``refine / sweep`` are what the targets speak of
 (within 10 % on the CPU); the wall times are those of the targets (32 replicas of the
@@ -38,8 +39,10 @@ from dualrotor_jax._analysis import refine as _refine  # noqa: E402
 from dualrotor_jax._engine.schedule import make_schedule  # noqa: E402
 from dualrotor_jax._params.batch import stack_params  # noqa: E402
 
-#: The eight basin speeds: both loops of the defaults and either side of them.
-BASIN_SPEEDS = [600.0, 670.0, 680.0, 690.0, 840.0, 860.0, 880.0, 1000.0]
+#: The eight basin speeds, a sweep's 10 rad/s apart across region A of the defaults
+#: (bistable at 670 and 680 rad/s, one branch either side), so that the reference
+#: sweep follows each branch into the loop.
+BASIN_SPEEDS = [650.0, 660.0, 670.0, 680.0, 690.0, 700.0, 710.0, 720.0]
 
 
 def _timed(fn):
@@ -88,10 +91,12 @@ def bench_refine(replicas: int, speeds, config) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         ds, cold = _timed(lambda: dj.refine_jumps(main, "1 rad/s", replicas=replicas))
+        _, warm = _timed(lambda: dj.refine_jumps(main, "1 rad/s", replicas=replicas))
     steps = _refine_steps(main, replicas, config)
     jumps = json.loads(ds.attrs["jump_refinement"])["jumps"]
     return {"replicas": replicas, "jumps": jumps, "main_sweep_s": main_s, "member_steps": steps, "cold_s": cold,
-            "member_steps_per_s": steps / cold, "target_s": 180.0 if replicas == 32 and jumps == 4 else None,
+            "warm_s": warm, "member_steps_per_s": steps / warm,
+            "target_s": 180.0 if replicas == 32 and jumps == 4 else None,
             "omega_down_median": [round(float(x), 2) for x in np.atleast_1d(ds.omega_down_median.values)]}
 
 
@@ -102,6 +107,7 @@ def main(argv=None) -> int:
     ap.add_argument("--replicas", type=int, default=32)
     ap.add_argument("--sweep-members", type=int, default=256)
     ap.add_argument("--skip-refine", action="store_true", help="leave out the (long) refinement of the main job")
+    ap.add_argument("--only-refine", action="store_true", help="the sweep reference and the refinement, no basin run")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "ensembles.json"))
     args = ap.parse_args(argv)
     import _common
@@ -116,9 +122,10 @@ def main(argv=None) -> int:
     print(f"machine: {info['nproc']} CPUs ({info['cpu_model']}), load {os.getloadavg()[0]:.1f}", flush=True)
     res["sweep"] = bench_sweep(members, basin_speeds, config)
     print("sweep", res["sweep"], flush=True)
-    res["basin"] = bench_basin(samples, basin_speeds, config)
-    res["basin"]["ratio_to_sweep"] = res["basin"]["member_steps_per_s"] / res["sweep"]["member_steps_per_s"]
-    print("basin", res["basin"], flush=True)
+    if not args.only_refine:
+        res["basin"] = bench_basin(samples, basin_speeds, config)
+        res["basin"]["ratio_to_sweep"] = res["basin"]["member_steps_per_s"] / res["sweep"]["member_steps_per_s"]
+        print("basin", res["basin"], flush=True)
     if not args.skip_refine:
         res["refine"] = bench_refine(replicas, main_speeds, config)
         res["refine"]["ratio_to_sweep"] = res["refine"]["member_steps_per_s"] / res["sweep"]["member_steps_per_s"]

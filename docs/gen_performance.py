@@ -30,6 +30,10 @@ WHAT = {
     "workers": "`benchmarks/bench_workers.py`: a study on one and on two Dask workers.",
     "convergence": "`benchmarks/convergence.py`: the convergence study of the default windows "
                    "(read on the [convergence page](convergence.md)).",
+    "ensembles": "`benchmarks/bench_ensembles.py`: the member-step rates of `basin_stability` and "
+                 "of a replicated `refine_jumps` against the engine's own sweep of a large batch, "
+                 "measured in the same run, with the wall times their targets speak of.",
+    "gpu": "`benchmarks/gpu.py`: the batch scaling of the engine on a GPU.",
 }
 
 
@@ -112,6 +116,21 @@ def _ci(data: dict) -> list[str]:
     return out + _pairs({k: v for k, v in extra.items() if v is not None}, "quantity", "value")
 
 
+def _ensembles(data: dict) -> list[str]:
+    """One row per run of ``bench_ensembles.py``: its size, steps, times and rate, and
+    its rate over the sweep's."""
+    rows = []
+    for name, size in (("sweep", "members"), ("basin", "samples"), ("refine", "replicas")):
+        r = data.get(name)
+        if isinstance(r, dict):
+            rows.append({"run": name, "size": f"{r.get(size)} {size}", "speeds or jumps": r.get("speeds", r.get("jumps")),
+                         "member-steps": r.get("member_steps"), "cold (s)": r.get("cold_s"), "warm (s)": r.get("warm_s"),
+                         "member-steps/s": r.get("member_steps_per_s"),
+                         "rate / sweep's": r.get("ratio_to_sweep", 1.0 if name == "sweep" else None),
+                         "target (s)": r.get("target_s")})
+    return _table([{k: ("-" if v is None else v) for k, v in r.items()} for r in rows])
+
+
 def _generic(data) -> list[str]:
     """The file's main table: its ``ratios`` (or ``rows``, or ``engine``) records, else
     its top-level numbers."""
@@ -156,7 +175,8 @@ def render(results: pathlib.Path = RESULTS) -> str:
         if what:
             lines += [what, ""]
         lines += [machine_line(data), ""]
-        lines += _ci(data) if path.stem == "ci" else _generic(data)
+        render_file = {"ci": _ci, "ensembles": _ensembles}.get(path.stem, _generic)
+        lines += render_file(data)
     return "\n".join(lines) + "\n"
 
 
