@@ -44,24 +44,6 @@ def _cli(tmp_path, home, *extra, no_cache_env=False):
     return run.stderr
 
 
-def test_second_run_loads_the_sweep_from_the_cache(tmp_path):
-    home = tmp_path / "cache"
-    cold = _cli(tmp_path, home)
-    folder = home / "dualrotor-jax" / "jax"
-    written = sorted(p.name for p in folder.iterdir())
-    for program in PROGRAMS:
-        assert any(name.startswith(program + "-") for name in written), (program, written)
-        assert f"Persistent compilation cache hit for '{program}'" not in cold
-    assert "because it uses host callbacks" not in cold
-    traces = sorted(p.name for p in (folder / "traces").iterdir())
-    assert [name.split("-")[0] for name in traces] == ["start", "sweep"], traces
-    warm = _cli(tmp_path, home)
-    for program in PROGRAMS:
-        assert f"Persistent compilation cache hit for '{program}'" in warm, warm[-3000:]
-    assert sorted(p.name for p in folder.iterdir()) == written  # nothing compiled anew
-    assert sorted(p.name for p in (folder / "traces").iterdir()) == traces  # nor traced
-
-
 #: A 4-speed sweep from Python, JAX's compiler log on stderr; prints the JAX cache
 #: settings before and after the call. ``argv[1]``: a JAX cache of the user's own.
 _PYTHON_SWEEP = """
@@ -91,30 +73,39 @@ def _python(home, *argv):
     return json.loads(run.stdout.strip().splitlines()[-1]), run.stderr
 
 
-def test_a_second_python_process_loads_the_sweep_from_the_cache(tmp_path):
-    """From Python, without asking: the first process compiles into the package's
-    folder, a second one (the user's own JAX cache, that folder) loads
-    every program of the sweep from it (the same folder, named as the user's own JAX
-    cache: JAX's keys name the folder), writes nothing new and touches no other
-    folder; neither process sees its JAX settings changed by the call."""
+def test_a_second_process_loads_the_sweep_from_the_cache(tmp_path):
+    """From Python, without asking: the first process compiles the sweep's programs
+    into the package's folder and saves their traces. A second process, the command
+    line on a study of the same shape, loads the sweep's programs from that folder
+    (it compiles the thermal network's, which the first did not run); a third,
+    Python again with that folder as the user's own JAX cache (JAX's keys name the
+    folder), loads them too. Neither writes anything new or touches another folder,
+    and no Python process sees its JAX settings changed by the call."""
     home = tmp_path / "home"
     cold, cold_log = _python(home)
     folder = home / "dualrotor-jax" / "jax"
     for program in PROGRAMS:
         assert any(p.name.startswith(program + "-") for p in folder.iterdir()), program
         assert f"Persistent compilation cache hit for '{program}'" not in cold_log
-    own = folder
-    written = sorted(p.name for p in own.rglob("*"))
+    assert "because it uses host callbacks" not in cold_log
+    traces = sorted(p.name for p in (folder / "traces").iterdir())
+    assert [name.split("-")[0] for name in traces] == ["start", "sweep"], traces
+    cli_log = _cli(tmp_path, home)
+    for program in PROGRAMS:
+        assert f"Persistent compilation cache hit for '{program}'" in cli_log, cli_log[-3000:]
+    after = sorted(p.name for p in (folder / "traces").iterdir())
+    assert [n for n in after if n.split("-")[0] in ("start", "sweep")] == traces  # the sweep's not traced anew
+    written = sorted(p.name for p in folder.rglob("*"))  # with the thermal network's programs
     elsewhere = tmp_path / "elsewhere"
-    warm, warm_log = _python(elsewhere, own)
+    warm, warm_log = _python(elsewhere, folder)
     for program in PROGRAMS:
         assert f"Persistent compilation cache hit for '{program}'" in warm_log, warm_log[-3000:]
-    assert sorted(p.name for p in own.rglob("*")) == written  # nothing compiled or traced anew
+    assert sorted(p.name for p in folder.rglob("*")) == written  # nothing compiled or traced anew
     assert not (elsewhere / "dualrotor-jax").exists()  # the user's cache, not the package's folder
     assert warm["dynamic_load"] == cold["dynamic_load"]
     for run in (cold, warm):
         assert run["after"] == run["before"]
-    assert cold["before"]["jax_compilation_cache_dir"] is None and warm["before"]["jax_compilation_cache_dir"] == str(own)
+    assert cold["before"]["jax_compilation_cache_dir"] is None and warm["before"]["jax_compilation_cache_dir"] == str(folder)
 
 
 def test_opting_out(tmp_path, monkeypatch):

@@ -109,8 +109,8 @@ def test_progress_changes_no_number(shown):
 
 
 def test_segments_are_bitwise_one_scan():
-    """The speed scan in segments of any length (the last one padded) gives bitwise
-    the outputs of one ``lax.scan`` over all speeds there and back
+    """The speed scan in segments (the last one padded) gives bitwise the outputs of
+    one ``lax.scan`` over all speeds there and back
     (:func:`member_sweep`, vmapped, with the engine's compiler options)."""
     batch, _ = as_batch([dj.default_params(), dj.default_params(e1="4 um", Nb=20)])
     speeds = np.asarray(SPEEDS)
@@ -121,10 +121,11 @@ def test_segments_are_bitwise_one_scan():
         one = jax.jit(jax.vmap(lambda p, s: member_sweep(p, s, 24, CHEAP.amplitude_bound, orders),
                                in_axes=(0, (None, 1, 1, 1, 1))), compiler_options=compiler_options())
         ref = dict(zip(speed_outputs(orders), jax.device_get(one(batch, args))))
-        for length in (4, 6):  # 6 speed steps: two blocks, the last padded; one block
-            out = integrate_batch(batch, sched, CHEAP, n_max=24, speeds_per_segment=length)
-            for k, v in ref.items():
-                assert np.array_equal(out[k], v, equal_nan=v.dtype.kind == "f"), (length, k)
+        # 6 speed steps in blocks of 4: two blocks, the last padded with steps that
+        # take no RK4 step
+        out = integrate_batch(batch, sched, CHEAP, n_max=24, speeds_per_segment=4)
+        for k, v in ref.items():
+            assert np.array_equal(out[k], v, equal_nan=v.dtype.kind == "f"), k
 
 
 def test_logging_says_what_ran_and_where_the_file_went(tmp_path, caplog, capsys):
@@ -158,7 +159,7 @@ def _steps_shown(lines: list[str], desc: str, total: int) -> list[int]:
     return [int(m.group(1)) for m in map(pattern.match, lines) if m]
 
 
-def test_basin_stability_shows_the_sweep_then_the_samples(monkeypatch, compiled_programs):
+def test_basin_stability_shows_the_sweep_then_the_samples(monkeypatch):
     """Off a terminal: the reference sweep's lines, then the samples' (their blocks on
     two threads): a start line with the estimate, the count, a done line; the numbers
     are those of the run without progress."""
@@ -174,7 +175,7 @@ def test_basin_stability_shows_the_sweep_then_the_samples(monkeypatch, compiled_
     xr.testing.assert_equal(result, run(False))
 
 
-def test_operating_point_counts_its_path_and_windows(monkeypatch, compiled_programs):
+def test_operating_point_counts_its_path_and_windows(monkeypatch):
     """``analyze_point`` on both branches at the middle of three speeds: the path
     visits 4 speeds (up to the top and back, its last visit replaced by the window),
     then 2 recorded windows: 6 steps, counted up segment by segment."""

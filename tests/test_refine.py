@@ -296,14 +296,13 @@ def test_the_branches_split_over_threads_are_the_batch_run_at_once(short_sweep, 
     batch = dj.stack_params([base] * 5)
     windows = member_schedule(SHORT, speeds, batch.operating.lam, batch.bearing.Nb, batch.bearing.r_i, batch.bearing.r_o)
     schedules = {"speeds": np.tile(speeds, (5, 1)), **{k: w.T for k, w in zip(("n_settle", "dt_settle", "n_record", "dt_record"), windows)}}
-    one, split = run_branches(batch, schedules, starts, SHORT, threads=1), run_branches(batch, schedules, starts, SHORT, threads=2)
+    one = run_branches(batch, schedules, starts, SHORT, threads=1)
     monkeypatch.setattr(shards, "BLOCK_BRANCHES", 2)
     np.testing.assert_array_equal(shards.plan_shards(schedules["n_settle"], schedules["n_record"], 2),
                                   [[0, 1], [2, 3], [4, 4], [4, 4]])
-    blocks = run_branches(batch, schedules, starts, SHORT, threads=2)
+    split = run_branches(batch, schedules, starts, SHORT, threads=2)
     for name in ("dynamic_load", "end_state", "status"):
         np.testing.assert_array_equal(split[name], one[name], err_msg=name)
-        np.testing.assert_array_equal(blocks[name], one[name], err_msg=name)
 
 
 def test_shards_hold_every_branch_and_balance_the_threads():

@@ -75,7 +75,7 @@ def run_basin(args) -> int:
     speeds = study.speeds if args.speeds is None else parse_speeds(args.speeds)
     params = study if study.axes else study.base
     ds = basin_stability(params, speeds, samples=args.samples, seed=args.seed, config=study.config,
-                         progress=not args.quiet)
+                         progress=not getattr(args, "quiet", False))
     for line in basin_lines(ds):
         print(line)
     if args.output:

@@ -161,7 +161,7 @@ def run_point(args) -> int:
         speeds = parse_speeds(args.speeds)
         speed = _speed(str(args.speed), "--speed")
         ds = analyze_point(params, speed, branch=args.branch, speeds=speeds,
-                           revolutions=args.revolutions, duration=args.duration, progress=not args.quiet)
+                           revolutions=args.revolutions, duration=args.duration, progress=not getattr(args, "quiet", False))
     except Exception as exc:  # a refusal in one line, a bug with its traceback
         return report_error(exc, debug=getattr(args, "debug", False))
     print(point_summary(ds, args.lines))
