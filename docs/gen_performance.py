@@ -168,6 +168,9 @@ def render(results: pathlib.Path = RESULTS) -> str:
         "on the machine and its load. How to run each benchmark: `benchmarks/README.md`.",
         "",
     ]
+    if not any(p.stem.startswith("gpu") for p in files):
+        lines += ["No GPU measurement is recorded: every file below was measured on a CPU. "
+                  "`benchmarks/gpu.py` writes `results/gpu.json`, naming the device, when it runs on a GPU.", ""]
     for path in files:
         data = json.loads(path.read_text())
         what = next((t for k, t in WHAT.items() if path.stem.startswith(k)), None) or _writer(path.stem)
