@@ -5,8 +5,8 @@ on for every test, in one temporary folder made per run by the controlling proce
 and shared by its xdist workers and every subprocess they start (the command line
 finds it as its per-user cache: ``XDG_CACHE_HOME`` points into the folder). So a
 program shape compiled by one worker is loaded by the others, and the user's own
-cache is never touched. Tests that study the cache itself or the per-speed progress
-bars (which run only without a cache) run with it off: see :data:`OWN_CACHE`.
+cache is never touched. Tests that study the cache itself run with it off: see
+:data:`OWN_CACHE`.
 
 Sweeps are expensive: the coarse default sweep is computed once per worker and shared
 by every module that needs real dynamics.
@@ -28,9 +28,9 @@ import dualrotor_jax as dj
 #: The environment variable that hands the run's cache folder to the xdist workers.
 SUITE_CACHE_ENV = "DUALROTOR_TEST_CACHE"
 
-#: Test files that switch the compilation cache on and off themselves, or need it off
-#: (per-speed progress bars run only without one): the suite's cache is off in them.
-OWN_CACHE = {"test_compile_cache.py", "test_traces.py", "test_progress.py"}
+#: Test files that switch the compilation cache on and off themselves: the suite's
+#: cache is off in them.
+OWN_CACHE = {"test_compile_cache.py", "test_traces.py"}
 
 #: A coarse but converged-enough setting for the suite: 20 rad/s speed steps, the
 #: default step rule and windows.
