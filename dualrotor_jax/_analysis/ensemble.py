@@ -21,11 +21,11 @@ import numpy as np
 
 from .._engine.batched import default_threads
 from .._engine.branches import continue_branches
+from .._params import limits
 from .._params.batch import take_members
+from .._params.errors import InputError
 from .._progress import StudyProgress
 from .shards import plan_shards, shards_seconds
-from .._params import limits
-from .._params.errors import InputError
 
 __all__ = [
     "PERTURBATION", "QUANTILES", "check_count", "check_seed", "check_memory", "perturbed_starts",

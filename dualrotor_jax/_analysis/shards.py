@@ -51,12 +51,20 @@ def _finish(costs: list[float], threads: int) -> float:
     return max(loads)
 
 
+def _costliest_first(rows: np.ndarray, n_settle: np.ndarray, n_record: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``rows`` (``(shards, per)`` branch indices) ordered by :func:`shard_steps`,
+    costliest first, and those steps."""
+    cost = np.array([shard_steps(n_settle[r], n_record[r]) for r in rows])
+    order = np.argsort(-cost, kind="stable")
+    return rows[order], cost[order]
+
+
 def shards_seconds(rows: np.ndarray, n_settle: np.ndarray, n_record: np.ndarray, threads: int) -> float:
     """When the shards ``rows`` (``(shards, per)`` branch indices) finish on ``threads``
-    threads, each handed in turn to the thread free first, at the engine's rate for a
-    batch of ``per`` (s; :func:`~dualrotor_jax._engine.rates.member_step_rate`)."""
-    costs = sorted((shard_steps(n_settle[r], n_record[r]) for r in rows), reverse=True)
-    return _finish(costs, threads) / member_step_rate(rows.shape[1])
+    threads, handed out costliest first, each to the thread free first, at the engine's
+    rate for a batch of ``per`` (s; :func:`~dualrotor_jax._engine.rates.member_step_rate`)."""
+    _, cost = _costliest_first(rows, n_settle, n_record)
+    return _finish(list(cost), threads) / member_step_rate(rows.shape[1])
 
 
 def plan_shards(n_settle: np.ndarray, n_record: np.ndarray, threads: int) -> np.ndarray:
@@ -69,13 +77,10 @@ def plan_shards(n_settle: np.ndarray, n_record: np.ndarray, threads: int) -> np.
     shards = threads * -(-n // (threads * BLOCK_BRANCHES))
     best = None
     while True:
-        rows = _cut(order, shards)
-        wall = shards_seconds(rows, n_settle, n_record, threads)
+        rows, cost = _costliest_first(_cut(order, shards), n_settle, n_record)
+        wall = _finish(list(cost), threads) / member_step_rate(rows.shape[1])
         if best is None or wall < best[0]:
             best = (wall, rows)
         if rows.shape[1] <= MIN_SHARD or 2 * shards > n:
-            break
+            return best[1]
         shards *= 2
-    rows = best[1]
-    cost = [shard_steps(n_settle[r], n_record[r]) for r in rows]
-    return rows[np.argsort(-np.asarray(cost), kind="stable")]
